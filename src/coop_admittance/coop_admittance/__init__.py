@@ -1,0 +1,1 @@
+"""Decentralized admittance control: Euler kinematics, closed-chain constraints (seed 001 eq 10), external and internal admittance filters (eq 18, 20) with optional adaptive damping (seed 000 eq 22-24), CLIK, trajectories, and the per-robot rclpy node."""

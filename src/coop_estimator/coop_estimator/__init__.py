@@ -1,0 +1,1 @@
+"""Wrench estimation for decentralized cooperative manipulation: communication graph, consensus observer bank (seed 001 eq 11-15), momentum observer, wrist F/T processing, grasp decomposition (seed 001 eq 4-9, 16-17; seed 000 eq 12-18), message_filters-compatible synchronizers."""

@@ -1,0 +1,19 @@
+<?xml version="1.0"?>
+<?xml-model href="http://download.ros.org/schema/package_format3.xsd" schematypens="http://www.w3.org/2001/XMLSchema"?>
+<package format="3">
+  <name>coop_estimator</name>
+  <version>0.1.0</version>
+  <description>Wrench estimation for decentralized cooperative manipulation: communication graph, consensus observer bank (seed 001 eq 11-15), momentum observer, wrist F/T processing, grasp decomposition (seed 001 eq 4-9, 16-17; seed 000 eq 12-18), message_filters-compatible synchronizers.</description>
+  <maintainer email="maintainers@coop-robotics.org">coop maintainers</maintainer>
+  <license>BSD-3-Clause</license>
+
+  <exec_depend>rclpy</exec_depend>
+  <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>python3-pinocchio</exec_depend>
+
+  <test_depend>python3-pytest</test_depend>
+
+  <export>
+    <build_type>ament_python</build_type>
+  </export>
+</package>
