@@ -1,0 +1,352 @@
+"""Rigid-body model of one arm: a thin wrapper around a Pinocchio model and its Data.
+
+One :class:`RobotModel` per robot. :meth:`RobotModel.update` is called once per control cycle
+(1 ms on the Panda) with the measured joint state and computes, in the robot's **base frame**
+(the root link of the URDF, Pinocchio's ``universe``):
+
+* ``T_base_ee`` (4, 4): pose of the end-effector frame,
+* ``J`` (6, n): frame Jacobian of the end-effector in Pinocchio's ``LOCAL_WORLD_ALIGNED``
+  convention, rows ``[v; omega]``: ``J @ qd`` is the linear velocity of the end-effector
+  *point* and the angular velocity of the end-effector, both expressed in the base axes,
+* ``M`` (n, n): joint-space inertia matrix, symmetric positive definite,
+* ``C`` (n, n): Coriolis/centrifugal matrix with ``Mdot - 2 C`` skew-symmetric (Pinocchio's
+  Christoffel-consistent factorisation), so that ``M qdd + C qd + g = tau``,
+* ``g`` (n,): generalized gravity torque [N m] for the model's gravity vector,
+* optionally ``dJ_qd`` (6,): ``Jdot @ qd``, the end-effector acceleration at ``qdd = 0``
+  (classical acceleration of the point, base axes), so that ``[pdd; omegadot] = J qdd + dJ_qd``.
+
+The terms are returned as one read-only :class:`RobotTerms` snapshot; the model keeps the last one
+in :attr:`RobotModel.terms`. Pinocchio's ``Data`` is created once and reused (its arrays are views
+into Eigen memory, so every returned array is a copy).
+
+Joint limits (:class:`JointLimits`): position from the URDF; velocity, acceleration, jerk and torque
+from the manufacturer's datasheet where known (Panda), otherwise stated choices (UR10, see
+:func:`ur10_limits`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Mapping
+
+import numpy as np
+import pinocchio as pin
+
+from coop_estimator.errors import ConfigurationError
+from coop_estimator.validation import as_array, as_transform, as_vector
+
+#: example-robot-data's model directory inside the venv (cmeel prefix).
+ROBOTS_DIR = Path(pin.__file__).resolve().parents[4] / "share" / "example-robot-data" / "robots"
+
+PANDA_URDF = "panda_description/urdf/panda.urdf"
+UR10_URDF = "ur_description/urdf/ur10_robot.urdf"
+#: Panda: hand frame -> tool centre point between the fingertips [m] (Franka's F_T_EE default).
+PANDA_HAND_TO_TCP_Z = 0.1034
+#: Panda finger opening per finger [m] when grasping a 6 mm board.
+PANDA_DEFAULT_FINGER_OPENING = 0.003
+
+_LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+
+
+@dataclass(frozen=True)
+class JointLimits:
+    """Joint limits of an n-joint arm; every array (n,), read-only.
+
+    Attributes:
+        position_lower, position_upper: [rad] (or [m] for prismatic joints), lower < upper.
+        velocity: [rad/s] > 0.
+        acceleration: [rad/s^2] > 0.
+        jerk: [rad/s^3] > 0.
+        torque: [N m] > 0.
+    """
+
+    position_lower: np.ndarray
+    position_upper: np.ndarray
+    velocity: np.ndarray
+    acceleration: np.ndarray
+    jerk: np.ndarray
+    torque: np.ndarray
+
+    def __post_init__(self) -> None:
+        n = as_vector("position_lower", self.position_lower).shape[0]
+        for name in ("position_lower", "position_upper", "velocity", "acceleration", "jerk", "torque"):
+            arr = as_vector(name, getattr(self, name), n, freeze=True)
+            object.__setattr__(self, name, arr)
+            if name not in ("position_lower", "position_upper") and np.any(arr <= 0.0):
+                raise ConfigurationError(name, arr, "every entry > 0")
+        if np.any(self.position_lower >= self.position_upper):
+            raise ConfigurationError("position_upper", self.position_upper,
+                                     f"every entry > position_lower = {self.position_lower}")
+
+    @property
+    def n(self) -> int:
+        """Number of joints."""
+        return int(self.position_lower.shape[0])
+
+
+def panda_limits(position_lower: np.ndarray, position_upper: np.ndarray) -> JointLimits:
+    """Franka Emika Panda datasheet limits (FCI documentation), positions from the URDF.
+
+    Velocity 2.175 rad/s (joints 1-4), 2.61 rad/s (5-7); acceleration [15, 7.5, 10, 12.5, 15, 20, 20]
+    rad/s^2; jerk [7500, 3750, 5000, 6250, 7500, 10000, 10000] rad/s^3; torque [87 x 4, 12 x 3] N m.
+    """
+    return JointLimits(
+        position_lower=position_lower, position_upper=position_upper,
+        velocity=np.array([2.175, 2.175, 2.175, 2.175, 2.61, 2.61, 2.61]),
+        acceleration=np.array([15.0, 7.5, 10.0, 12.5, 15.0, 20.0, 20.0]),
+        jerk=np.array([7500.0, 3750.0, 5000.0, 6250.0, 7500.0, 10000.0, 10000.0]),
+        torque=np.array([87.0, 87.0, 87.0, 87.0, 12.0, 12.0, 12.0]),
+    )
+
+
+def ur10_limits(position_lower: np.ndarray, position_upper: np.ndarray,
+                torque: np.ndarray) -> JointLimits:
+    """UR10 (CB3) limits; positions and torques from the URDF.
+
+    Velocity: datasheet, 2.094 rad/s (120 deg/s) for base and shoulder, 3.14 rad/s (180 deg/s) for
+    the others. Universal Robots publishes no joint acceleration or jerk limits; the values here
+    are a conservative choice of this project (well below what the arm can do, enough for slow
+    cooperative transport): acceleration [5, 5, 5, 10, 10, 10] rad/s^2, jerk
+    [500, 500, 500, 1000, 1000, 1000] rad/s^3 (a 0.01 s ramp to full acceleration).
+    """
+    return JointLimits(
+        position_lower=position_lower, position_upper=position_upper,
+        velocity=np.array([2.094, 2.094, 3.14, 3.14, 3.14, 3.14]),
+        acceleration=np.array([5.0, 5.0, 5.0, 10.0, 10.0, 10.0]),
+        jerk=np.array([500.0, 500.0, 500.0, 1000.0, 1000.0, 1000.0]),
+        torque=torque,
+    )
+
+
+@dataclass(frozen=True, slots=True)
+class RobotTerms:
+    """Kinematic and dynamic terms at one joint state, base frame; every array read-only.
+
+    Built only by :meth:`RobotModel.update` (which validated its inputs), so it is not
+    re-validated here: it is created every control cycle.
+
+    Attributes:
+        q: (n,) [rad] joint positions; qd: (n,) [rad/s] joint velocities.
+        T_base_ee: (4, 4) end-effector pose in the base frame.
+        J: (6, n) LOCAL_WORLD_ALIGNED Jacobian, rows [v [m/s]; omega [rad/s]] per [rad/s].
+        M: (n, n) [kg m^2] inertia matrix; C: (n, n) [kg m^2/s] Coriolis matrix;
+        g: (n,) [N m] gravity torque.
+        dJ_qd: (6,) [m/s^2, rad/s^2] Jdot qd, or ``None`` if not requested.
+    """
+
+    q: np.ndarray
+    qd: np.ndarray
+    T_base_ee: np.ndarray
+    J: np.ndarray
+    M: np.ndarray
+    C: np.ndarray
+    g: np.ndarray
+    dJ_qd: np.ndarray | None
+
+
+def _frozen(arr: np.ndarray) -> np.ndarray:
+    out = arr.copy()  # Pinocchio returns float64 views into its Data
+    out.setflags(write=False)
+    return out
+
+
+class RobotModel:
+    """Pinocchio model + Data of one arm with a named end-effector frame.
+
+    Build with :meth:`from_name` (``"panda"``, ``"ur10"``) or :meth:`from_urdf`.
+
+    Args:
+        model: a Pinocchio model with nq == nv (revolute/prismatic joints only).
+        ee_frame: name of an existing frame of ``model`` used as end effector.
+        limits: joint limits of the n joints.
+        name: label used in messages.
+    """
+
+    def __init__(self, model: pin.Model, ee_frame: str, limits: JointLimits, name: str = "robot") -> None:
+        if model.nq != model.nv:
+            raise ConfigurationError("model", f"nq={model.nq}, nv={model.nv}",
+                                     "a model with nq == nv (no free-flyer, no continuous joints)")
+        if not model.existFrame(ee_frame):
+            raise ConfigurationError("ee_frame", ee_frame,
+                                     f"one of the model's frames {[f.name for f in model.frames]}")
+        if limits.n != model.nv:
+            raise ConfigurationError("limits", f"{limits.n} joints", f"{model.nv} joints")
+        self._model = model
+        self._data = model.createData()
+        self._fid = model.getFrameId(ee_frame)
+        self._n = model.nv
+        self._zeros = np.zeros(self._n)
+        self._lower = np.tril_indices(self._n, -1)
+        self.name = name
+        self.ee_frame = ee_frame
+        self.limits = limits
+        self.joint_names: tuple[str, ...] = tuple(model.names[1:])
+        self._terms: RobotTerms | None = None
+
+    # ----------------------------------------------------------------------------- construction
+    @classmethod
+    def from_name(cls, name: str, ee_frame: str | None = None, *,
+                  finger_opening: float = PANDA_DEFAULT_FINGER_OPENING,
+                  gravity_base: object = (0.0, 0.0, -9.81)) -> "RobotModel":
+        """Load a known arm from example-robot-data.
+
+        Args:
+            name: ``"panda"`` (7 DOF, fingers locked at ``finger_opening`` [m] each, end effector
+                ``panda_hand_tcp``, or a frame 0.1034 m along the hand's z if the URDF lacks it)
+                or ``"ur10"`` (6 DOF, end effector ``tool0``).
+            ee_frame: override the end-effector frame name.
+            finger_opening: Panda only, [m] per finger in [0, 0.04].
+            gravity_base: (3,) [m/s^2] gravity in the base frame (a tilted mount changes it).
+        """
+        if name == "panda":
+            opening = float(finger_opening)
+            if not 0.0 <= opening <= 0.04:
+                raise ConfigurationError("finger_opening", finger_opening, "a number in [0, 0.04] m")
+            locked = {"panda_finger_joint1": opening, "panda_finger_joint2": opening}
+            model = _load_urdf(ROBOTS_DIR / PANDA_URDF, locked)
+            ee = ee_frame or "panda_hand_tcp"
+            if ee == "panda_hand_tcp" and not model.existFrame(ee):
+                _add_frame(model, "panda_hand_tcp", "panda_hand",
+                           pin.SE3(np.eye(3), np.array([0.0, 0.0, PANDA_HAND_TO_TCP_Z])))
+            limits = panda_limits(model.lowerPositionLimit, model.upperPositionLimit)
+        elif name == "ur10":
+            model = _load_urdf(ROBOTS_DIR / UR10_URDF, {})
+            ee = ee_frame or "tool0"
+            limits = ur10_limits(model.lowerPositionLimit, model.upperPositionLimit, model.effortLimit)
+        else:
+            raise ConfigurationError("name", name, "one of 'panda', 'ur10'")
+        model.gravity = pin.Motion(as_vector("gravity_base", gravity_base, 3), np.zeros(3))
+        return cls(model, ee, limits, name=name)
+
+    @classmethod
+    def from_urdf(cls, path: str | Path, ee_frame: str, *,
+                  locked_joints: Mapping[str, float] | None = None,
+                  limits: JointLimits | None = None,
+                  T_parent_ee: object | None = None, ee_parent_frame: str | None = None,
+                  gravity_base: object = (0.0, 0.0, -9.81), name: str = "robot") -> "RobotModel":
+        """Load any serial arm from a URDF.
+
+        Args:
+            path: URDF file.
+            ee_frame: end-effector frame name; if it does not exist and ``ee_parent_frame`` and
+                ``T_parent_ee`` (4, 4) are given, it is added at that pose in the parent frame.
+            locked_joints: joint name -> fixed position [rad or m] (removed with
+                ``pinocchio.buildReducedModel``; others keep their neutral position as reference).
+            limits: joint limits; default: URDF position, velocity and effort limits with
+                acceleration 10 rad/s^2 and jerk 1000 rad/s^3 (stated placeholders).
+            gravity_base: (3,) [m/s^2] gravity in the base frame.
+        """
+        model = _load_urdf(Path(path), dict(locked_joints or {}))
+        if not model.existFrame(ee_frame) and ee_parent_frame is not None and T_parent_ee is not None:
+            T = as_transform("T_parent_ee", T_parent_ee)
+            _add_frame(model, ee_frame, ee_parent_frame, pin.SE3(T[:3, :3], T[:3, 3]))
+        if limits is None:
+            n = model.nv
+            limits = JointLimits(model.lowerPositionLimit, model.upperPositionLimit, model.velocityLimit,
+                                 np.full(n, 10.0), np.full(n, 1000.0), model.effortLimit)
+        model.gravity = pin.Motion(as_vector("gravity_base", gravity_base, 3), np.zeros(3))
+        return cls(model, ee_frame, limits, name=name)
+
+    # ----------------------------------------------------------------------------- properties
+    @property
+    def n(self) -> int:
+        """Number of actuated joints (nq == nv)."""
+        return self._n
+
+    @property
+    def pinocchio_model(self) -> pin.Model:
+        """The underlying Pinocchio model (do not modify)."""
+        return self._model
+
+    @property
+    def ee_frame_id(self) -> int:
+        """Pinocchio frame index of the end effector."""
+        return self._fid
+
+    @property
+    def terms(self) -> RobotTerms:
+        """The terms of the last :meth:`update` (raises if never updated)."""
+        if self._terms is None:
+            raise ConfigurationError("RobotModel.terms", None, "a call to update(q, qd) first")
+        return self._terms
+
+    # ----------------------------------------------------------------------------- computation
+    def update(self, q: object, qd: object, *, bias_acceleration: bool = False) -> RobotTerms:
+        """Compute and cache the terms at the joint state (q, qd).
+
+        Args:
+            q: (n,) [rad] joint positions (finite).
+            qd: (n,) [rad/s] joint velocities (finite).
+            bias_acceleration: also compute ``dJ_qd`` = Jdot qd (one extra kinematics pass).
+
+        Returns:
+            The read-only :class:`RobotTerms`, also kept in :attr:`terms`.
+
+        Raises:
+            ShapeError / ConfigurationError: wrong length or non-finite entries.
+        """
+        q = self._joint_vector("q", q)
+        qd = self._joint_vector("qd", qd)
+        model, data, fid = self._model, self._data, self._fid
+        pin.computeJointJacobians(model, data, q)  # forward kinematics + joint Jacobians
+        pin.updateFramePlacement(model, data, fid)
+        J = pin.getFrameJacobian(model, data, fid, _LWA)
+        M = np.array(pin.crba(model, data, q))
+        M[self._lower] = M.T[self._lower]  # CRBA guarantees only the upper triangle
+        C = pin.computeCoriolisMatrix(model, data, q, qd)
+        g = pin.computeGeneralizedGravity(model, data, q)
+        T = data.oMf[fid].homogeneous
+        dJ_qd = None
+        if bias_acceleration:
+            pin.forwardKinematics(model, data, q, qd, self._zeros)
+            dJ_qd = _frozen(pin.getFrameClassicalAcceleration(model, data, fid, _LWA).vector)
+        M.setflags(write=False)
+        self._terms = RobotTerms(q=q, qd=qd, T_base_ee=_frozen(T), J=_frozen(J), M=M, C=_frozen(C),
+                                 g=_frozen(g), dJ_qd=dJ_qd)
+        return self._terms
+
+    def _joint_vector(self, name: str, value: object) -> np.ndarray:
+        """A read-only (n,) float copy of ``value``; the fast path of ``validation.as_vector``."""
+        if not isinstance(value, np.ndarray) or value.shape != (self._n,):
+            return as_vector(name, value, self._n, freeze=True)  # slow path: full checks + message
+        arr = value.astype(np.float64, copy=True)
+        if not np.isfinite(arr).all():
+            raise ConfigurationError(name, value, "finite entries (no NaN or inf)")
+        arr.setflags(write=False)
+        return arr
+
+    def ee_pose(self, q: object) -> np.ndarray:
+        """T_base_ee (4, 4) at q (forward kinematics only; does not touch :attr:`terms`)."""
+        q = as_vector("q", q, self._n)
+        pin.framesForwardKinematics(self._model, self._data, q)
+        return _frozen(self._data.oMf[self._fid].homogeneous)
+
+
+def _load_urdf(path: Path, locked: dict[str, float]) -> pin.Model:
+    """Pinocchio model from a URDF with ``locked`` joints (name -> position) removed."""
+    if not path.is_file():
+        raise ConfigurationError("urdf path", str(path), "an existing URDF file")
+    full = pin.buildModelFromUrdf(str(path))
+    if not locked:
+        return full
+    q_ref = pin.neutral(full)
+    ids = []
+    for joint, value in locked.items():
+        if not full.existJointName(joint):
+            raise ConfigurationError("locked_joints", joint, f"one of {list(full.names)[1:]}")
+        jid = full.getJointId(joint)
+        if full.joints[jid].nq != 1:
+            raise ConfigurationError("locked_joints", joint, "a 1-dof joint")
+        q_ref[full.joints[jid].idx_q] = float(value)
+        ids.append(jid)
+    return pin.buildReducedModel(full, ids, q_ref)
+
+
+def _add_frame(model: pin.Model, name: str, parent_frame: str, placement: pin.SE3) -> None:
+    """Add an operational frame at ``placement`` relative to an existing frame."""
+    if not model.existFrame(parent_frame):
+        raise ConfigurationError("ee_parent_frame", parent_frame, "an existing frame of the model")
+    parent = model.frames[model.getFrameId(parent_frame)]
+    model.addFrame(pin.Frame(name, parent.parentJoint, model.getFrameId(parent_frame),
+                             parent.placement * placement, pin.FrameType.OP_FRAME))
