@@ -1,0 +1,7 @@
+# One hardware cycle of one arm as its interface delivers it (Franka FCI robot state at 1 kHz, or an
+# EtherCAT CiA 402 cycle at 5 ms), published by the bridge on /robot_<k>/arm_state.
+
+std_msgs/Header header                 # stamp: time of the sample (sim time in simulation); frame_id: "base_<k>"
+uint8 robot_id                         # arm id, 0 .. N-1
+uint64 seq                             # hardware cycle counter of this arm; JointCommand.seq echoes it
+sensor_msgs/JointState joint_state     # name[]; position [rad]; velocity [rad/s]; effort: measured link-side joint torque tau_J [N m] (Panda) or motor torque estimate (ESTUN)

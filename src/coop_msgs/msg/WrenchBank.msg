@@ -1,0 +1,15 @@
+# The bank of wrench estimates one robot publishes for its out-neighbours (seed 001, eq 11 and 15).
+#
+# Entry k is the sender's estimate ^i h_k of the wrench that end-effector k applies on the object;
+# entry `sender_id` is the sender's own measured wrench h_i (robot i leads its own signal).
+# Every entry is expressed in the world frame (robot 0's base) with the moment taken about that
+# end-effector's grasp point p_k, layout [f_x, f_y, f_z, mu_x, mu_y, mu_z] in [N, N, N, N m, N m, N m].
+# The wrenches are a flat float64 array (6 * team_size values, robot-major) rather than
+# geometry_msgs/Wrench[] because rclpy converts primitive arrays in C (numpy) but nested messages
+# one Python object at a time; at 1 kHz that difference matters.
+
+std_msgs/Header header    # stamp: control instant the estimates belong to; frame_id: "world"
+uint8 sender_id           # publishing robot id, 0 .. team_size-1
+uint64 seq                # sender's control-cycle counter, strictly increasing
+uint8 team_size           # N, number of robots in the team
+float64[] wrenches        # 6*N values [N, N m]: entry k = ^i h_k (world, about p_k); entry sender_id = own measurement

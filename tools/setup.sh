@@ -1,0 +1,38 @@
+#!/usr/bin/env bash
+# `make setup`: machine check -> .venv -> pinned Python packages -> colcon build into install/.
+# Idempotent: the pip step runs only when requirements.txt changed since the last successful
+# install (hash stamp in .venv/), the colcon step rebuilds only what changed (a few seconds).
+set -euo pipefail
+ws="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+cd "$ws"
+
+PYTHON="${PYTHON:-}"
+"$ws/tools/check_prereqs.sh" ${PYTHON:+"$PYTHON"}
+if [ -z "$PYTHON" ]; then
+  if command -v python3.11 >/dev/null 2>&1; then PYTHON=python3.11; else PYTHON=python3; fi
+fi
+
+venv="$ws/.venv"
+if [ ! -x "$venv/bin/python" ]; then
+  echo "coop setup: creating $venv with $PYTHON"
+  "$PYTHON" -m venv "$venv"
+fi
+
+stamp="$venv/.coop-requirements.sha256"
+want="$(sha256sum requirements.txt | cut -d' ' -f1)"
+if [ "$(cat "$stamp" 2>/dev/null || true)" != "$want" ]; then
+  echo "coop setup: installing the pinned packages of requirements.txt"
+  "$venv/bin/python" -m pip install --disable-pip-version-check -q -r requirements.txt
+  echo "$want" > "$stamp"
+fi
+
+# colcon and CMake find the wheels' ament packages through these two paths (environment.md).
+export CMAKE_PREFIX_PATH="$venv${CMAKE_PREFIX_PATH:+:$CMAKE_PREFIX_PATH}"
+export AMENT_PREFIX_PATH="$venv${AMENT_PREFIX_PATH:+:$AMENT_PREFIX_PATH}"
+export PATH="$venv/bin:$PATH"
+echo "coop setup: colcon build"
+"$venv/bin/colcon" --log-base "$ws/log" build --base-paths "$ws/src" --build-base "$ws/build" \
+  --install-base "$ws/install" --symlink-install \
+  --event-handlers console_direct- console_stderr- summary+ \
+  --cmake-args "-DPython3_EXECUTABLE=$venv/bin/python" -DBUILD_TESTING=OFF
+echo "coop setup: done (source tools/env.sh to use the workspace)"
