@@ -133,6 +133,7 @@ def declare_and_read(node: Any, specs: Sequence[ParamSpec]) -> dict[str, Any]:
         ConfigurationError: a value given to the node (``-p``, ``--params-file``) is invalid.
     """
     from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
+    from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
     values: dict[str, Any] = {}
     for spec in specs:
         desc = ParameterDescriptor(description=spec.description, additional_constraints=spec.expected(),
@@ -144,7 +145,13 @@ def declare_and_read(node: Any, specs: Sequence[ParamSpec]) -> dict[str, Any]:
                                                             to_value=float(spec.high), step=0.0)]
         # dynamic_typing lets us report a wrongly-typed value ourselves instead of rclpy's
         # generic InvalidParameterTypeException (which would not say what was expected).
-        node.declare_parameter(spec.name, spec.default, desc)
+        try:
+            node.declare_parameter(spec.name, spec.default, desc)
+        except (InvalidParameterValueException, InvalidParameterTypeException) as exc:
+            # rclpy enforces the descriptor ranges itself; report it in the project's words.
+            given = getattr(node, "_parameter_overrides", {}).get(spec.name)
+            raise ConfigurationError(spec.name, _from_ros(getattr(given, "value", None)),
+                                     spec.expected()) from exc
         raw = node.get_parameter(spec.name).value
         values[spec.name] = spec.validate(_from_ros(raw))
     return values
