@@ -1,0 +1,157 @@
+"""Grasp decomposition (seed 001 eq 4-9, 16-17; seed 000 eq 12-21) on seeded random grasps."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from coop_estimator.errors import ConfigurationError, NumericalError, ShapeError
+from coop_estimator.grasp import Grasp, WeightedGrasp
+from coop_estimator.spatial import shift_wrench, skew
+
+SIZES = range(2, 9)
+ATOL = 1e-10  # wrenches of order 10 N on sticks of order 0.5 m: round-off level
+
+
+def _random_case(n: int, seed: int) -> tuple[Grasp, np.ndarray]:
+    rng = np.random.default_rng(seed)
+    p_o = rng.normal(0.0, 1.0, 3)
+    p_ee = p_o + rng.uniform(-0.6, 0.6, (n, 3))
+    h_e = rng.normal(0.0, 10.0, (n, 6))
+    return Grasp.from_points(p_ee, p_o), h_e
+
+
+def _dense_projector(grasp: Grasp) -> np.ndarray:
+    """V V^+ computed densely from eq 7 (independent of the O(N) path)."""
+    V = grasp.null_space_basis()
+    return V @ np.linalg.pinv(V)
+
+
+def test_object_wrench_is_the_sum_of_shifted_wrenches() -> None:
+    """h_o (eq 4) equals sum_k of h_k with its moment moved from p_k to p_o."""
+    grasp, h_e = _random_case(4, 1)
+    expected = sum(shift_wrench(h_e[k], grasp.r[k]) for k in range(4))
+    np.testing.assert_allclose(grasp.object_wrench(h_e), expected, atol=ATOL)
+    np.testing.assert_allclose(grasp.block(2), np.block([[np.eye(3), np.zeros((3, 3))],
+                                                         [skew(grasp.r[2]), np.eye(3)]]), atol=0)
+
+
+@pytest.mark.parametrize("n", SIZES)
+def test_null_space_basis_and_pseudo_inverse(n: int) -> None:
+    grasp, _ = _random_case(n, 10 + n)
+    G, V, Gp = grasp.G, grasp.null_space_basis(), grasp.pinv()
+    assert G.shape == (6, 6 * n) and V.shape == (6 * n, 6 * n - 6) and Gp.shape == (6 * n, 6)
+    np.testing.assert_allclose(G @ V, 0.0, atol=ATOL)  # eq 7 spans null(G)
+    assert np.linalg.matrix_rank(V) == 6 * n - 6  # full column rank
+    np.testing.assert_allclose(G @ Gp, np.eye(6), atol=ATOL)  # right inverse
+    np.testing.assert_allclose(Gp, np.linalg.pinv(G), atol=1e-9)  # and the Moore-Penrose one
+    np.testing.assert_allclose(grasp.gram, sum(grasp.block(k) @ grasp.block(k).T for k in range(n)),
+                               atol=ATOL)
+
+
+@pytest.mark.parametrize("n", SIZES)
+def test_external_internal_split(n: int) -> None:
+    grasp, h_e = _random_case(n, 20 + n)
+    h_E, h_I = grasp.external_part(h_e), grasp.internal_part(h_e)
+    np.testing.assert_allclose(h_E + h_I, h_e, atol=ATOL)  # eq 6
+    np.testing.assert_allclose(grasp.object_wrench(h_I), 0.0, atol=ATOL)  # no net object wrench
+    np.testing.assert_allclose(grasp.object_wrench(h_E), grasp.object_wrench(h_e), atol=ATOL)
+    P = _dense_projector(grasp)  # V V^+ (eq 9) = I - G^+ G
+    np.testing.assert_allclose(P, np.eye(6 * n) - grasp.pinv() @ grasp.G, atol=1e-9)
+    np.testing.assert_allclose(h_I.reshape(-1), P @ h_e.reshape(-1), atol=1e-9)
+    np.testing.assert_allclose(h_E.reshape(-1), grasp.pinv() @ grasp.G @ h_e.reshape(-1), atol=1e-9)
+    # h_E and h_I are orthogonal (orthogonal projector)
+    assert abs(float(h_E.reshape(-1) @ h_I.reshape(-1))) < 1e-8 * float(h_e.reshape(-1) @ h_e.reshape(-1))
+
+
+@pytest.mark.parametrize("n", SIZES)
+def test_own_internal_part_matches_dense_formula(n: int) -> None:
+    """eq 17: Gamma_i V V^+ h_e with dense V vs the O(N) h_i - G_i^T (G G^T)^-1 h_o."""
+    grasp, h_e = _random_case(n, 30 + n)
+    P = _dense_projector(grasp)
+    for i in range(n):
+        Gamma = np.zeros((6, 6 * n))
+        Gamma[:, 6 * i: 6 * i + 6] = np.eye(6)
+        np.testing.assert_allclose(grasp.own_internal(h_e, i), Gamma @ P @ h_e.reshape(-1), atol=1e-9)
+
+
+def test_pure_squeeze_is_internal_and_pure_load_is_external() -> None:
+    """Two grippers 1 m apart along x squeezing with 20 N: all internal. Equal lift: all external."""
+    grasp = Grasp.from_points([[0.5, 0, 0], [-0.5, 0, 0]], [0, 0, 0])
+    squeeze = np.array([[-20.0, 0, 0, 0, 0, 0], [20.0, 0, 0, 0, 0, 0]])
+    np.testing.assert_allclose(grasp.internal_part(squeeze), squeeze, atol=ATOL)
+    np.testing.assert_allclose(grasp.external_part(squeeze), 0.0, atol=ATOL)
+    lift = np.array([[0, 0, 5.0, 0, 0, 0], [0, 0, 5.0, 0, 0, 0]])
+    np.testing.assert_allclose(grasp.internal_part(lift), 0.0, atol=ATOL)
+    np.testing.assert_allclose(grasp.object_wrench(lift), [0, 0, 10.0, 0, 0, 0], atol=ATOL)
+
+
+@pytest.mark.parametrize("n", SIZES)
+def test_weighted_identity_weights_give_moore_penrose(n: int) -> None:
+    grasp, h_e = _random_case(n, 40 + n)
+    wg = WeightedGrasp(grasp, np.broadcast_to(np.eye(6), (n, 6, 6)))
+    np.testing.assert_allclose(wg.pinv(), grasp.pinv(), atol=1e-10)
+    np.testing.assert_allclose(wg.internal_part(h_e), grasp.internal_part(h_e), atol=1e-9)
+
+
+@pytest.mark.parametrize("n", SIZES)
+def test_non_squeezing_pseudo_inverse(n: int) -> None:
+    grasp, h_e = _random_case(n, 50 + n)
+    wg = WeightedGrasp.non_squeezing(grasp, k=2.5)
+    Wp, G = wg.pinv(), grasp.G
+    np.testing.assert_allclose(G @ Wp, np.eye(6), atol=ATOL)  # W W^+ = I (seed 000, eq 14)
+    # closed form (eq 16 for N = 2): W^+_k = G_k^-1 / N = [[I, 0], [-S(r_k), I]] / N
+    for k in range(n):
+        Vk = np.block([[np.eye(3), np.zeros((3, 3))], [-skew(grasp.r[k]), np.eye(3)]])
+        np.testing.assert_allclose(Wp[6 * k: 6 * k + 6], Vk / n, atol=ATOL)
+    # stated property: every end effector carries h_o / N; equal forces, nobody squeezes
+    h_o = np.random.default_rng(n).normal(0.0, 10.0, 6)
+    h = wg.distribute(h_o)
+    for k in range(n):
+        np.testing.assert_allclose(grasp.block(k) @ h[k], h_o / n, atol=ATOL)
+    np.testing.assert_allclose(h[:, :3], np.broadcast_to(h_o[:3] / n, (n, 3)), atol=ATOL)
+    # the internal part (eq 21) has no net object wrench and the split is exact
+    h_I = wg.internal_part(h_e)
+    np.testing.assert_allclose(grasp.object_wrench(h_I), 0.0, atol=ATOL)
+    np.testing.assert_allclose(wg.external_part(h_e) + h_I, h_e, atol=ATOL)
+    P = np.eye(6 * n) - Wp @ G  # oblique projector onto null(W): idempotent
+    np.testing.assert_allclose(P @ P, P, atol=1e-9)
+    np.testing.assert_allclose(h_I.reshape(-1), P @ h_e.reshape(-1), atol=1e-9)
+    for i in range(n):
+        np.testing.assert_allclose(wg.own_internal(h_e, i), h_I[i], atol=ATOL)
+
+
+def test_moore_penrose_forces_differ_when_com_is_off_centroid() -> None:
+    """Control case: the equal-share property is not automatic (Moore-Penrose lacks it)."""
+    grasp = Grasp.from_points([[0.5, 0, 0], [-0.5, 0, 0], [0.0, 0.4, 0]], [0.2, 0.1, 0.0])
+    h = grasp.distribute(np.array([0.0, 0.0, 10.0, 0.0, 0.0, 0.0]))
+    assert np.abs(h[0, :3] - h[1, :3]).max() > 0.1
+
+
+def test_validation() -> None:
+    with pytest.raises(ShapeError, match="r"):
+        Grasp(np.zeros((3, 2)))
+    with pytest.raises(ConfigurationError, match="len"):
+        Grasp(np.zeros((0, 3)))
+    with pytest.raises(ConfigurationError, match="finite"):
+        Grasp(np.array([[np.nan, 0, 0]]))
+    grasp, h_e = _random_case(3, 0)
+    with pytest.raises(ShapeError, match="h_e"):
+        grasp.object_wrench(h_e[:2])
+    with pytest.raises(ConfigurationError, match="finite"):
+        bad = h_e.copy()
+        bad[0, 0] = np.inf
+        grasp.own_internal(bad, 0)
+    with pytest.raises(ConfigurationError, match="i"):
+        grasp.own_internal(h_e, 3)
+    with pytest.raises(ShapeError, match="weights"):
+        WeightedGrasp(grasp, np.zeros((2, 6, 6)))
+    with pytest.raises(NumericalError, match="singular"):
+        WeightedGrasp(grasp, np.zeros((3, 6, 6)))
+    with pytest.raises(ConfigurationError, match="k"):
+        WeightedGrasp.non_squeezing(grasp, k=0.0)
+    assert not grasp.r.flags.writeable and not grasp.G.flags.writeable
+    p = np.array([[0.5, 0, 0], [-0.5, 0, 0]])
+    g2 = Grasp.from_points(p, [0, 0, 0])
+    p[0, 0] = 9.0  # not aliased
+    assert g2.r[0, 0] == 0.5
