@@ -33,3 +33,4 @@ uint64 invalid_messages      # input messages rejected (NaN, wrong size, unknown
 uint64 stale_events          # times an in-neighbour exceeded the staleness timeout
 float64[] neighbour_age      # age of each in-neighbour's latest bank [s], in the order of in_neighbours
 uint8[] in_neighbours        # ids of the in-neighbours (seed 001, N_i)
+uint64[] neighbour_seq       # WrenchBank.seq of each in-neighbour merged at this tick (offline replay), in_neighbours order
