@@ -48,6 +48,10 @@ from coop_estimator.graph import CommunicationGraph
 from coop_estimator.validation import as_array, as_int_in_range, as_positive
 
 
+#: relative tolerance on the convexity bound (k0 = 1 / (dt N_i) must be admissible despite round-off).
+_ROUND_OFF = 1e-9
+
+
 class ConsensusInputError(CoopError, ValueError):
     """A run-time input the bank refuses; the node counts these by :attr:`reason`.
 
@@ -115,7 +119,7 @@ class ConsensusBank:
         self._dt_nominal = as_positive("dt_nominal", dt_nominal)
         self._timeout = as_positive("stale_timeout_s", stale_timeout_s)
         n_i = len(nbrs)
-        if self._k0 * self._dt_nominal * n_i > 1.0:
+        if self._k0 * self._dt_nominal * n_i > 1.0 + _ROUND_OFF:
             raise ConfigurationError(
                 "k0", k0, f"k0 * dt_nominal * N_i <= 1 for a convex update (dt_nominal = {dt_nominal:g} s, "
                 f"in-degree N_i = {n_i}): k0 <= {1.0 / (self._dt_nominal * n_i):g} 1/s")
@@ -238,8 +242,9 @@ class ConsensusBank:
         dt = self._dt_nominal if self._last_stamp is None else stamp - self._last_stamp
         a = self._k0 * dt
         if a > self._a_max:  # late cycle: keep the convex combination
+            if a > self._a_max * (1.0 + _ROUND_OFF):  # not just stamp round-off
+                self._saturated += 1
             a = self._a_max
-            self._saturated += 1
         # eq (11), forward Euler: est += a * sum_j (bank_j - est), over the neighbours heard from
         total = (self._heard @ self._banks.reshape(self._n_i, -1)).reshape(self._n, 6)
         self._est += a * (total - self._heard.sum() * self._est)

@@ -66,9 +66,14 @@ class Grasp:
     def __post_init__(self) -> None:
         r = as_array("r", self.r, (None, 3), freeze=True)
         n = as_int_in_range("len(r)", r.shape[0], 1)
-        blocks = np.broadcast_to(np.eye(6), (n, 6, 6)).copy()
-        blocks[:, 3:, :3] = _skews(r)  # G_k = [[I, 0], [S(r_k), I]], eq (5)
-        G = blocks.transpose(1, 0, 2).reshape(6, 6 * n)
+        G = np.zeros((6, n, 6))  # G[a, k, b] = (G_k)[a, b]
+        diag = np.arange(6)
+        G[diag, :, diag] = 1.0  # G_k = [[I, 0], [S(r_k), I]], eq (5)
+        x, y, z = r[:, 0], r[:, 1], r[:, 2]
+        G[3, :, 1], G[3, :, 2] = -z, y  # S(r_k) = [[0, -z, y], [z, 0, -x], [-y, x, 0]]
+        G[4, :, 0], G[4, :, 2] = z, -x
+        G[5, :, 0], G[5, :, 1] = -y, x
+        G = G.reshape(6, 6 * n)
         gram_inv = np.linalg.inv(G @ G.T)  # (G G^T)^-1, 6x6, O(N) to form
         for arr in (G, gram_inv):
             arr.setflags(write=False)
