@@ -1,0 +1,50 @@
+"""HotLoop delivers every message exactly once, in order, and still serves the node's services."""
+
+from __future__ import annotations
+
+import rclpy
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from std_msgs.msg import UInt64
+from std_srvs.srv import Trigger
+
+from coop_estimator.hot_loop import HotLoop
+
+QOS = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+
+
+def test_messages_once_in_order_and_services_served(ros_domain):
+    ctx = rclpy.Context()
+    rclpy.init(context=ctx, domain_id=ros_domain.domain_id)
+    try:
+        rx = rclpy.create_node("hot_rx", context=ctx)
+        tx = rclpy.create_node("hot_tx", context=ctx)
+        got: list[int] = []
+        sub = rx.create_subscription(UInt64, "/hot", lambda m: got.append(m.data), QOS)
+        calls = []
+        rx.create_service(Trigger, "/hot_srv", lambda req, resp: (calls.append(1), resp)[1])
+        ex = SingleThreadedExecutor(context=ctx)
+        ex.add_node(rx)
+        loop = HotLoop(rx, [sub], ex, housekeeping_period_s=0.0)
+        pub = tx.create_publisher(UInt64, "/hot", QOS)
+        client = tx.create_client(Trigger, "/hot_srv")
+        assert loop.spin_until(lambda: pub.get_subscription_count() > 0, 10.0)
+        for i in range(500):
+            pub.publish(UInt64(data=i))
+        assert loop.spin_until(lambda: len(got) >= 500, 20.0)
+        loop.spin_once(0.05)
+        assert got == list(range(500))  # each exactly once, in order
+        assert 0 < loop.messages <= 500  # the rest were taken by housekeeping, never twice
+        assert client.wait_for_service(timeout_sec=5.0)
+        future = client.call_async(Trigger.Request())
+        tx_ex = SingleThreadedExecutor(context=ctx)
+        tx_ex.add_node(tx)
+
+        def served() -> bool:
+            tx_ex.spin_once(timeout_sec=0.0)
+            return future.done()
+
+        assert loop.spin_until(served, 10.0)
+        assert calls == [1]
+    finally:
+        rclpy.shutdown(context=ctx)
