@@ -226,3 +226,28 @@ def test_outputs_and_inputs_are_not_aliased() -> None:
     out = bank.update(own, DT)
     own[:] = -1.0
     np.testing.assert_allclose(bank.estimates[0], np.arange(6.0), atol=0)
+
+
+def test_largest_admissible_gain_is_not_counted_as_saturated() -> None:
+    """k0 = 1 / (dt N_i) exactly, stamps accumulated in floating point: no saturation counted."""
+    graph = CommunicationGraph.named("complete", 16)
+    bank = ConsensusBank.from_graph(graph, 0, 1.0 / (DT * 15), DT)
+    t = 0.0
+    for _ in range(1000):
+        t += DT
+        bank.update(np.zeros(6), t)
+    assert bank.saturated_steps == 0
+
+
+def test_discrete_iteration_is_a_contraction_on_random_graphs() -> None:
+    """-L_bar_k Hurwitz (section II) and, at the largest admissible gain a = 1 / max N_i, the
+    follower error iteration I - a L_bar_k has spectral radius < 1 (what the bank relies on)."""
+    rng = np.random.default_rng(21)
+    for _ in range(100):
+        n = int(rng.integers(2, 12))
+        graph = _random_strongly_connected(n, rng, float(rng.uniform(0.0, 0.5)))
+        a = 1.0 / max(graph.in_degree(i) for i in range(n))
+        for k in range(n):
+            Lbar = graph.reduced_laplacian(k)
+            assert np.linalg.eigvals(-Lbar).real.max() < 0.0
+            assert np.abs(np.linalg.eigvals(np.eye(n - 1) - a * Lbar)).max() < 1.0
