@@ -194,7 +194,9 @@ class RobotModel:
         Args:
             name: ``"panda"`` (7 DOF, fingers locked at ``finger_opening`` [m] each, end effector
                 ``panda_hand_tcp``, or a frame 0.1034 m along the hand's z if the URDF lacks it)
-                or ``"ur10"`` (6 DOF, end effector ``tool0``).
+                or ``"ur10"`` (6 DOF, end effector ``tool0``). The base frame is the URDF root:
+                ``panda_link0``; for the UR10 ``world`` = ``base_link`` (ROS convention, x and y
+                opposite to the UR controller's ``base`` frame, which is turned by pi about z).
             ee_frame: override the end-effector frame name.
             finger_opening: Panda only, [m] per finger in [0, 0.04].
             gravity_base: (3,) [m/s^2] gravity in the base frame (a tilted mount changes it).
