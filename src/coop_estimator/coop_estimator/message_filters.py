@@ -96,8 +96,9 @@ the approximate one); ``Cache.latest_stamp()``, ``.received_count``, ``.evicted_
 ``.rejected_count``, ``.getLatestTime()``; keyword-only ``clock=`` on ``Cache`` and
 ``ApproximateTimeSynchronizer``.
 
-Deliberate differences from upstream (none changes a match outcome of a valid configuration)
-===========================================================================================
+Deliberate differences from upstream (with stamped messages and valid arguments, none changes
+which sets are emitted, or when)
+================================================================================================
 1. Headerless stamping uses the node clock (see A-rules) instead of a fresh ``ROSClock()``. They
    read the same unless ``use_sim_time`` is set, where upstream would stamp with wall time next
    to sim-time stamps and never match.
