@@ -52,11 +52,13 @@ class ObjectTerms(NamedTuple):
         M: (6, 6) [kg, kg m^2] inertia matrix M_o(x), symmetric positive definite.
         c: (6,) [N, N m] C_o(x, x_dot) x_dot.
         g: (6,) [N] g_o.
+        T: (3, 3) Euler rate matrix T(phi) at the same angles (for gamma = T_A^T h).
     """
 
     M: np.ndarray
     c: np.ndarray
     g: np.ndarray
+    T: np.ndarray
 
 
 @dataclass(frozen=True)
@@ -84,6 +86,7 @@ class ObjectModel:
                                      "principal moments with I1 + I2 >= I3 (a physical rigid body)")
         inertia.setflags(write=False)
         object.__setattr__(self, "inertia_body", inertia)
+        object.__setattr__(self, "_ib", tuple(tuple(row) for row in inertia.tolist()))
 
     # --------------------------------------------------------------------------- constructors
     @classmethod
@@ -151,26 +154,40 @@ class ObjectModel:
     def terms(self, phi: object, phi_dot: object) -> ObjectTerms:
         """M_o(x), C_o(x, x_dot) x_dot and g_o at angles ``phi`` (3,) [rad], rates ``phi_dot`` (3,) [rad/s].
 
-        The position and linear velocity do not enter (CoM frame, uniform gravity).
+        The position and linear velocity do not enter (CoM frame, uniform gravity). Computed in
+        body axes for speed (the 1 kHz loop): with ``E = R^T T`` (body angular velocity
+        ``omega_b = E phi_dot``; for these angles ``E = [[1, 0, -sp], [0, cr, sr cp], [0, -sr, cr cp]]``),
+        ``T^T I_w T = E^T I_b E`` and, since ``T_dot = R (S(omega_b) E + E_dot)``,
+        ``T^T (I_w T_dot phi_dot + omega x I_w omega) = E^T (I_b E_dot phi_dot + omega_b x I_b omega_b)``.
         """
-        Tm = euler.T(phi)
-        Td = euler.T_dot(phi, phi_dot)
-        R = rpy_to_matrix(np.asarray(phi, dtype=float))
-        phi_dot = np.asarray(phi_dot, dtype=float)
-        I_w = R @ self.inertia_body @ R.T
-        omega = Tm @ phi_dot
+        r, p, y = euler._floats("phi", phi, 3)
+        rd, pd, yd = euler._floats("phi_dot", phi_dot, 3)
+        cr, sr, cp, sp, cy, sy = math.cos(r), math.sin(r), math.cos(p), math.sin(p), math.cos(y), math.sin(y)
+        E = np.array([[1.0, 0.0, -sp], [0.0, cr, sr * cp], [0.0, -sr, cr * cp]])
+        # omega_b = E phi_dot and E_dot phi_dot, as scalars
+        w0, w1, w2 = rd - sp * yd, cr * pd + sr * cp * yd, -sr * pd + cr * cp * yd
+        a0 = -cp * pd * yd
+        a1 = -sr * rd * pd + (cr * cp * rd - sr * sp * pd) * yd
+        a2 = -cr * rd * pd - (sr * cp * rd + cr * sp * pd) * yd
+        (i00, i01, i02), (i10, i11, i12), (i20, i21, i22) = self._ib
+        l0, l1, l2 = i00 * w0 + i01 * w1 + i02 * w2, i10 * w0 + i11 * w1 + i12 * w2, i20 * w0 + i21 * w1 + i22 * w2
+        b = np.array([i00 * a0 + i01 * a1 + i02 * a2 + w1 * l2 - w2 * l1,    # I_b E_dot phi_dot
+                      i10 * a0 + i11 * a1 + i12 * a2 + w2 * l0 - w0 * l2,    # + omega_b x I_b omega_b
+                      i20 * a0 + i21 * a1 + i22 * a2 + w0 * l1 - w1 * l0])
         M = np.zeros((6, 6))
         M[0, 0] = M[1, 1] = M[2, 2] = self.mass
-        IT = I_w @ Tm
-        M[3:, 3:] = Tm.T @ IT
+        M[3:, 3:] = E.T @ (self.inertia_body @ E)         # T^T I_w T
         c = np.zeros(6)
-        c[3:] = Tm.T @ (I_w @ (Td @ phi_dot) + np.cross(omega, I_w @ omega))
-        return ObjectTerms(M, c, self.gravity_vector())
+        c[3:] = E.T @ b                                   # T^T (I_w T_dot phi_dot + omega x I_w omega)
+        g = np.zeros(6)
+        g[2] = self.mass * self.gravity
+        Tm = np.array([[cy * cp, -sy, 0.0], [sy * cp, cy, 0.0], [-sp, 0.0, 1.0]])
+        return ObjectTerms(M, c, g, Tm)
 
     def inverse_dynamics(self, x: object, x_dot: object, x_ddot: object) -> np.ndarray:
         """M_o x_ddot + C_o x_dot + g_o (6,) [N, N m]: the generalized force gamma_o - gamma_env (eq 3)."""
         x = as_vector("x", x, 6)
         xd = as_vector("x_dot", x_dot, 6)
         xdd = as_vector("x_ddot", x_ddot, 6)
-        M, c, g = self.terms(x[3:], xd[3:])
+        M, c, g, _ = self.terms(x[3:], xd[3:])
         return M @ xdd + c + g
