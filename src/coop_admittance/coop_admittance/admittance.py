@@ -25,10 +25,13 @@ response of the object to the previous reference (a one-sample measurement delay
 cancels and the loop is eq 19 exactly; with no contact the reference equals the desired
 trajectory. ``Minert = A M_o(x_r(k-1))`` is positive definite for every ``A >= 1``, including
 ``A = I``: the first-order degeneracy of eq 18's ``(A - I) M_o`` at ``A = I`` is never inverted,
-so no special case is needed. (At ``A = I`` the filter cancels the object's inertia exactly: it
-then relies on the measured wrench containing the object's inertial reaction; fed a wrench that
-does not, the ``x_r''(k-1)`` term is a one-step recursion with gain ``1/A`` on the acceleration.
-The paper's A = 10-15 is far from that edge.)
+so no special case is needed. (At ``A = I`` the filter cancels the object's inertia exactly and
+relies on the measured wrench containing the object's inertial reaction. Fed a prescribed wrench
+that does not, the lagged term acts like a parasitic third-order term ``M_o dt d3x_r/dt3`` and,
+per axis, the discrete filter is stable at ``A = 1`` only if roughly ``D^2 > M_o K``: the paper's
+gains satisfy it by far (spectral radius 0.9998 at 1 kHz), a light damping such as D = 2,
+K = 15, m = 0.8 does not (1.0024), and A = 1.05 already restores it (0.991). The paper's
+A = 10-15 is far from that edge.)
 
 Internal filter (inner loop). Eq 20, ``x_r'' = x_d'' + M_i^-1 [D_i e' + K_i e + w]``, must be
 driven by the wrench acting ON the end effector, ``w = T_A^T dz(-h_I)``, where ``h_I`` is robot

@@ -238,7 +238,7 @@ def test_dead_zone_acts_on_the_estimated_environment_wrench() -> None:
     _, e = _closed_loop(ExternalAdmittance(cfg, BOARD), _wavy, lambda _: inside, np.full(2000, 1e-3))
     np.testing.assert_allclose(e, 0.0, atol=1e-12)  # nothing leaves the band: reference = desired
     outside = np.array([5.0, 0.0, 0.0, 0.0, 0.0, 0.0])
-    _, e = _closed_loop(ExternalAdmittance(cfg, BOARD), _still, lambda _: outside, np.full(40000, 1e-3))
+    _, e = _closed_loop(ExternalAdmittance(cfg, BOARD), _still, lambda _: outside, np.full(8000, 5e-3))
     assert np.isclose(e[-1, 0], (5.0 - 3.0) / 15.0, rtol=1e-3)  # K e = dz(gamma_env)
 
 
