@@ -18,7 +18,8 @@ setup(
     license='BSD-3-Clause',
     entry_points={
         'console_scripts': [
-
+            'coop-bag = coop_bringup.bag.cli:main',
+            'bag_recorder = coop_bringup.bag.recorder:main',
         ],
     },
 )

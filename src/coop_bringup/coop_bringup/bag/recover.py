@@ -1,0 +1,299 @@
+"""Rebuild a readable bag from one whose recorder died (SIGKILL, power loss, full disk).
+
+Such a bag has an MCAP file that ends somewhere inside its data section (no Data End, summary or
+footer) and usually no ``metadata.yaml``. :func:`recover` scans each storage file record by
+record (:func:`.mcap_records.scan_records`), keeps every Schema and Channel and every message of
+every *complete* chunk (the chunk decompresses and its CRC matches), stops at the first partial
+or corrupt record, and rewrites the salvaged records into a complete MCAP file (new chunks,
+message indexes, ``rosbag2`` metadata record, summary, footer). The incomplete tail, at most the
+chunk the recorder had not written yet plus a partly written one, is what is lost.
+
+The original file is kept as ``<file>.truncated`` unless ``keep_backup=False``. Files that are
+already complete are left untouched. ``metadata.yaml`` is then rebuilt from the files' contents
+(``custom_data`` of an existing one is kept).
+"""
+
+from __future__ import annotations
+
+import mmap
+import os
+from dataclasses import dataclass
+from pathlib import Path
+
+from coop_estimator.errors import ConfigurationError
+
+from .mcap_records import (MAGIC, ChannelRecord, McapFormatError, Op, SchemaRecord, decode_channel,
+                           decode_chunk, decode_message, decode_metadata, decode_schema,
+                           scan_records)
+from .mcap_writer import McapStats, McapWriter
+from .metadata import (METADATA_FILENAME, NO_START, BagMetadata, FileInformation, TopicInformation,
+                       TopicMetadata, read_metadata, serialized_metadata, write_metadata)
+from .qos import parse_profiles
+from .writer import ros_distro
+
+
+@dataclass(frozen=True)
+class FileRecovery:
+    """What happened to one storage file.
+
+    Attributes:
+        path: the (now complete) MCAP file.
+        rewritten: False when the file was complete already.
+        messages: messages in the file after recovery.
+        chunks_salvaged: complete chunks copied from the damaged file (0 if not rewritten).
+        bytes_dropped: bytes of the damaged file after its last intact record.
+        backup: where the damaged original was kept (None if not rewritten or not kept).
+    """
+
+    path: Path
+    rewritten: bool
+    messages: int
+    chunks_salvaged: int
+    bytes_dropped: int
+    backup: Path | None
+
+
+@dataclass(frozen=True)
+class RecoverReport:
+    """Result of :func:`recover`: the bag directory, its new metadata and one entry per file."""
+
+    bag: Path
+    metadata: BagMetadata
+    files: tuple[FileRecovery, ...]
+
+    def summary(self) -> str:
+        lines = [f"recovered bag {self.bag}: {self.metadata.message_count} messages"]
+        for f in self.files:
+            if f.rewritten:
+                lines.append(f"  {f.path.name}: rewritten, {f.messages} messages from {f.chunks_salvaged} "
+                             f"complete chunks, {f.bytes_dropped} trailing bytes dropped"
+                             + (f", original kept as {f.backup.name}" if f.backup else ""))
+            else:
+                lines.append(f"  {f.path.name}: complete, {f.messages} messages (not rewritten)")
+        return "\n".join(lines)
+
+
+def recover(path: str | Path, *, keep_backup: bool = True) -> RecoverReport:
+    """Make the bag at ``path`` (a bag directory) readable again; see the module docstring.
+
+    Raises:
+        ConfigurationError: ``path`` holds no MCAP file, or a file is not MCAP at all.
+    """
+    bag = Path(path)
+    if not bag.is_dir():
+        raise ConfigurationError("bag", str(path), "a bag directory")
+    old_meta = None
+    if (bag / METADATA_FILENAME).is_file():
+        try:
+            old_meta = read_metadata(bag)
+        except ConfigurationError:
+            old_meta = None
+    files = _storage_files(bag, old_meta)
+    results = []
+    per_file: list[tuple[dict[int, SchemaRecord], dict[int, ChannelRecord], McapStats]] = []
+    for f in files:
+        complete = _read_complete(f)
+        if complete is not None:
+            schemas, channels, stats = complete
+            results.append(FileRecovery(f, False, stats.message_count, 0, 0, None))
+        else:
+            schemas, channels, stats, chunks, dropped, backup = _rewrite(f, keep_backup)
+            results.append(FileRecovery(f, True, stats.message_count, chunks, dropped, backup))
+        per_file.append((schemas, channels, stats))
+    meta = _metadata(files, per_file, old_meta.custom_data if old_meta else None)
+    write_metadata(bag, meta)
+    return RecoverReport(bag, meta, tuple(results))
+
+
+def _storage_files(bag: Path, old_meta: BagMetadata | None) -> list[Path]:
+    if old_meta is not None:
+        listed = [bag / p for p in old_meta.relative_file_paths if (bag / p).is_file()]
+        if listed:
+            return listed
+    files = sorted(p for p in bag.glob("*.mcap"))
+    if not files:
+        raise ConfigurationError("bag", str(bag), "a bag directory with at least one .mcap file")
+    return files
+
+
+def _read_complete(path: Path) -> tuple[dict[int, SchemaRecord], dict[int, ChannelRecord], McapStats] | None:
+    """Schemas, channels and statistics of a complete file (valid footer and summary), else None."""
+    from mcap.reader import make_reader
+
+    with open(path, "rb") as f:
+        f.seek(0, os.SEEK_END)
+        if f.tell() < 2 * len(MAGIC) + 29:
+            return None
+        f.seek(-len(MAGIC), os.SEEK_END)
+        if f.read(len(MAGIC)) != MAGIC:
+            return None
+        f.seek(0)
+        try:
+            summary = make_reader(f).get_summary()
+        except Exception:  # mcap raises several error types for a broken summary
+            return None
+    if summary is None or summary.statistics is None:
+        return None
+    schemas = {k: SchemaRecord(s.id, s.name, s.encoding, s.data) for k, s in summary.schemas.items()}
+    channels = {k: ChannelRecord(c.id, c.schema_id, c.topic, c.message_encoding, dict(c.metadata))
+                for k, c in summary.channels.items()}
+    st = summary.statistics
+    return schemas, channels, McapStats(st.message_count, st.chunk_count, st.message_start_time,
+                                        st.message_end_time, dict(st.channel_message_counts))
+
+
+def _rewrite(path: Path, keep_backup: bool):
+    tmp = path.with_name(path.name + ".recovering")
+    tmp.unlink(missing_ok=True)
+    schemas: dict[int, SchemaRecord] = {}
+    channels: dict[int, ChannelRecord] = {}
+    with open(path, "rb") as f:
+        size = os.fstat(f.fileno()).st_size
+        if size < len(MAGIC) + 9:
+            raise ConfigurationError("bag file", str(path), "an MCAP file (shorter than its header)")
+        buf = mmap.mmap(f.fileno(), 0, access=mmap.ACCESS_READ)
+    out: McapWriter | None = None
+    try:
+        if buf[:len(MAGIC)] != MAGIC:
+            raise ConfigurationError("bag file", str(path), "an MCAP file (bad magic)")
+        profile = _profile(buf, path)
+        out = McapWriter(tmp, profile=profile, chunk_interval_s=3600.0)
+        chunks, good_end = _salvage(buf, out, schemas, channels)
+        stats = out.stats()
+        meta = _file_metadata(path.name, _topics(schemas, channels), {c.topic: c.id for c in channels.values()},
+                              stats)
+        out.add_metadata("rosbag2", {"serialized_metadata": serialized_metadata(meta)})
+        stats = out.close()
+    except BaseException:
+        if out is not None:
+            out.abort()
+        tmp.unlink(missing_ok=True)
+        raise
+    finally:
+        try:
+            buf.close()
+        except BufferError:  # a view is still referenced by a traceback; the GC closes it
+            pass
+    backup = None
+    if keep_backup:
+        backup = path.with_name(path.name + ".truncated")
+        os.replace(path, backup)
+    os.replace(tmp, path)
+    return schemas, channels, stats, chunks, size - good_end, backup
+
+
+def _profile(buf: mmap.mmap, path: Path) -> str:
+    first = next(scan_records(buf, len(MAGIC)), None)
+    if first is None or first.op != Op.HEADER:
+        raise ConfigurationError("bag file", str(path), "an MCAP file starting with a Header record")
+    n = int.from_bytes(first.content[:4], "little")
+    profile = bytes(first.content[4:4 + n]).decode("utf-8", errors="replace")
+    first.content.release()
+    return profile
+
+
+def _salvage(buf: mmap.mmap, out: McapWriter, schemas: dict[int, SchemaRecord],
+             channels: dict[int, ChannelRecord]) -> tuple[int, int]:
+    """Copy the intact records of ``buf`` into ``out``; ``(complete chunks, end of intact data)``."""
+    chunks = 0
+    good_end = len(MAGIC)
+    for rec in scan_records(buf, len(MAGIC)):
+        end = rec.offset + rec.length
+        try:
+            if rec.op == Op.CHUNK:
+                for op, content in _chunk_records(rec.content):
+                    _emit(out, op, content, schemas, channels)
+                chunks += 1
+            elif rec.op in (Op.SCHEMA, Op.CHANNEL, Op.MESSAGE):
+                _emit(out, rec.op, rec.content, schemas, channels)
+            elif rec.op == Op.METADATA:
+                name, entries = decode_metadata(rec.content)
+                if name != "rosbag2":  # rebuilt below with the recovered counts
+                    out.add_metadata(name, entries)
+            elif rec.op not in (Op.HEADER, Op.MESSAGE_INDEX, Op.ATTACHMENT):
+                good_end = end  # Data End or a summary record: the data section is over
+                break
+        except McapFormatError:
+            break
+        finally:
+            rec.content.release()
+        good_end = end
+    return chunks, good_end
+
+
+def _chunk_records(content: memoryview):
+    """Records of a complete chunk; McapFormatError if it is damaged or ends mid-record."""
+    chunk = decode_chunk(content)
+    pos = 0
+    out = []
+    for rec in scan_records(chunk.records):
+        out.append((rec.op, rec.content))
+        pos = rec.offset + rec.length
+    if pos != len(chunk.records):
+        raise McapFormatError("chunk records end inside a record")
+    return out
+
+
+def _emit(out: McapWriter, op: int, content: memoryview, schemas: dict[int, SchemaRecord],
+          channels: dict[int, ChannelRecord]) -> None:
+    if op == Op.SCHEMA:
+        s = decode_schema(content)
+        if s.id > 0 and s.id not in schemas:
+            schemas[s.id] = s
+            out.add_schema(s)
+    elif op == Op.CHANNEL:
+        c = decode_channel(content)
+        if c.id not in channels and c.schema_id in schemas:
+            channels[c.id] = c
+            out.add_channel(c)
+    elif op == Op.MESSAGE:
+        m = decode_message(content)
+        if m.channel_id in channels:
+            out.write(m.channel_id, m.data, m.log_time, m.publish_time, m.sequence)
+
+
+def _topics(schemas: dict[int, SchemaRecord], channels: dict[int, ChannelRecord]) -> list[TopicMetadata]:
+    out = []
+    for cid in sorted(channels):
+        c = channels[cid]
+        try:
+            qos = parse_profiles(c.metadata.get("offered_qos_profiles", ""))
+        except ConfigurationError:
+            qos = ()
+        out.append(TopicMetadata(name=c.topic, type=schemas[c.schema_id].name,
+                                 serialization_format=c.message_encoding, offered_qos_profiles=qos,
+                                 type_description_hash=c.metadata.get("topic_type_hash", "")))
+    return out
+
+
+def _file_metadata(name: str, topics: list[TopicMetadata], channel_ids: dict[str, int],
+                   stats: McapStats) -> BagMetadata:
+    from .writer import build_metadata
+
+    return build_metadata(topics, channel_ids, stats, name)
+
+
+def _metadata(files: list[Path], per_file, custom_data) -> BagMetadata:
+    counts: dict[str, int] = {}
+    topics: dict[str, TopicMetadata] = {}
+    infos = []
+    starts, ends, total = [], [], 0
+    for path, (schemas, channels, stats) in zip(files, per_file):
+        for t in _topics(schemas, channels):
+            topics.setdefault(t.name, t)
+        for cid, n in stats.channel_message_counts.items():
+            if cid in channels:
+                counts[channels[cid].topic] = counts.get(channels[cid].topic, 0) + n
+        if stats.message_count:
+            starts.append(stats.start_time)
+            ends.append(stats.end_time)
+        total += stats.message_count
+        infos.append(FileInformation(path.name, stats.start_time if stats.message_count else NO_START,
+                                     stats.end_time - stats.start_time if stats.message_count else 0,
+                                     stats.message_count))
+    start = min(starts) if starts else NO_START
+    return BagMetadata(
+        duration_ns=max(ends) - start if ends else 0, starting_time_ns=start, message_count=total,
+        topics_with_message_count=tuple(TopicInformation(t, counts.get(name, 0)) for name, t in topics.items()),
+        relative_file_paths=tuple(p.name for p in files), files=tuple(infos),
+        custom_data=custom_data, ros_distro=ros_distro())
