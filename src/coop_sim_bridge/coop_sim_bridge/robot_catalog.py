@@ -1,0 +1,125 @@
+"""The arm models the bridge knows: where their files are and what their hardware looks like.
+
+Two models, both from ``example-robot-data`` (BSD), the same files the controllers' Pinocchio
+model (:mod:`coop_estimator.robot_model`) loads, so that simulation and controllers share masses,
+inertias and kinematics:
+
+* ``panda``: Franka Emika Panda, 7 joints. MuJoCo compiles ``panda_collision.urdf`` (primitive
+  collision shapes); Pinocchio loads ``panda.urdf`` (same kinematic and inertial data). The two
+  finger joints are frozen at :data:`PANDA_FINGER_OPENING` per finger (as in the Pinocchio
+  model), the end effector is the hand's tool centre point ``panda_hand_tcp``.
+* ``ur10``: Universal Robots UR10, 6 joints, end effector ``tool0`` (the flange). It stands in for
+  the ESTUN ER16 of seed 000, whose kinematic and dynamic parameters are not public.
+
+Numpy only (no MuJoCo): :mod:`coop_sim_bridge.scene` builds the MuJoCo model from these entries.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from coop_estimator.errors import ConfigurationError
+from coop_estimator.robot_model import PANDA_DEFAULT_FINGER_OPENING, PANDA_URDF, ROBOTS_DIR, UR10_URDF
+
+#: Panda finger opening per finger [m]: 3 mm each clamps the 6 mm board (= RobotModel's default).
+PANDA_FINGER_OPENING = PANDA_DEFAULT_FINGER_OPENING
+
+PROFILES = ("panda_fci", "estun_ethercat")
+
+
+@dataclass(frozen=True)
+class ArmModelInfo:
+    """Static description of one arm model.
+
+    Attributes:
+        name: model name used in scene files.
+        mujoco_urdf: URDF compiled by MuJoCo.
+        pinocchio_urdf: URDF loaded by :class:`coop_estimator.robot_model.RobotModel`.
+        joint_names: the actuated joints, in ``ArmState.joint_state.name`` order.
+        ee_body: URDF link whose frame is the model's end-effector frame (Pinocchio's ``ee_frame``).
+        frozen_joints: joint name -> fixed position [m or rad] (removed from the model).
+        q_guess: (n,) [rad] default start of the initial-configuration IK (elbow up, wrist down).
+        profiles: hardware profiles this model can be driven with.
+    """
+
+    name: str
+    mujoco_urdf: Path
+    pinocchio_urdf: Path
+    joint_names: tuple[str, ...]
+    ee_body: str
+    frozen_joints: tuple[tuple[str, float], ...]
+    q_guess: tuple[float, ...]
+    profiles: tuple[str, ...]
+
+    @property
+    def n(self) -> int:
+        """Number of actuated joints."""
+        return len(self.joint_names)
+
+
+MODELS: dict[str, ArmModelInfo] = {
+    "panda": ArmModelInfo(
+        name="panda",
+        mujoco_urdf=ROBOTS_DIR / "panda_description/urdf/panda_collision.urdf",
+        pinocchio_urdf=ROBOTS_DIR / PANDA_URDF,
+        joint_names=tuple(f"panda_joint{i}" for i in range(1, 8)),
+        ee_body="panda_hand_tcp",
+        frozen_joints=(("panda_finger_joint1", PANDA_FINGER_OPENING),
+                       ("panda_finger_joint2", PANDA_FINGER_OPENING)),
+        q_guess=(0.0, -0.3, 0.0, -2.2, 0.0, 1.9, 0.785),
+        profiles=("panda_fci",),
+    ),
+    "ur10": ArmModelInfo(
+        name="ur10",
+        mujoco_urdf=ROBOTS_DIR / UR10_URDF,
+        pinocchio_urdf=ROBOTS_DIR / UR10_URDF,
+        joint_names=("shoulder_pan_joint", "shoulder_lift_joint", "elbow_joint",
+                     "wrist_1_joint", "wrist_2_joint", "wrist_3_joint"),
+        ee_body="tool0",
+        frozen_joints=(),
+        q_guess=(0.0, -1.2, 1.6, -1.97, -1.5708, 0.0),
+        profiles=("estun_ethercat",),
+    ),
+}
+
+
+def model_info(name: object, field: str = "model") -> ArmModelInfo:
+    """The catalog entry of ``name``; raises ConfigurationError naming ``field`` otherwise."""
+    if not isinstance(name, str) or name not in MODELS:
+        raise ConfigurationError(field, name, f"one of {sorted(MODELS)}")
+    return MODELS[name]
+
+
+def default_gains(model: str, profile: str) -> tuple[np.ndarray, np.ndarray]:
+    """Default joint stiffness [N m/rad] and damping [N m s/rad] of a hardware profile's joint loop.
+
+    Panda (internal joint controller behind the FCI velocity interface): stiff enough that the arm
+    sags < 1 mm under a share of the board's weight, damping near critical for the inertias of a
+    typical grasp posture, and every ``D dt / M_jj`` well below the explicit-integration bound 2.
+    UR10 (drive position loop at the physics rate): stated choices for the reflected inertias of
+    :func:`default_armature`.
+    """
+    if model == "panda":
+        return (np.array([3000.0, 3000.0, 3000.0, 3000.0, 1500.0, 1000.0, 500.0]),
+                np.array([80.0, 80.0, 80.0, 80.0, 12.0, 10.0, 3.0]))
+    if model == "ur10":
+        return (np.array([20000.0, 20000.0, 10000.0, 2000.0, 2000.0, 2000.0]),
+                np.array([400.0, 400.0, 200.0, 25.0, 25.0, 25.0]))
+    raise ConfigurationError("model", model, f"one of {sorted(MODELS)}")
+
+
+def default_armature(model: str) -> np.ndarray:
+    """Reflected rotor inertia added to each joint [kg m^2].
+
+    Panda: 0, so that MuJoCo's M(q) equals the controllers' Pinocchio M(q) (the momentum observer
+    relies on it). UR10: a stated assumption (harmonic drives of ratio ~100 give rotor inertias of
+    this order; UR publishes none); the seed-000 controllers are kinematic and do not use M(q).
+    """
+    if model == "panda":
+        return np.zeros(7)
+    if model == "ur10":
+        return np.array([0.4, 0.4, 0.2, 0.05, 0.05, 0.05])
+    raise ConfigurationError("model", model, f"one of {sorted(MODELS)}")
