@@ -321,5 +321,4 @@ def to_rclpy(profile: QosProfile) -> Any:
 
 
 def _duration(cls: Any, ns: int) -> Any:
-    # rclpy's Duration() default (0) means "unspecified", which rmw treats as infinite.
-    return cls(nanoseconds=0) if ns >= INFINITE_NS else cls(nanoseconds=ns)
+    return cls(nanoseconds=min(ns, INFINITE_NS))
