@@ -16,6 +16,9 @@ from the *virtual stick* ``r_k = R_o p_obj_ee_k`` (world, from the CoM to the gr
 
 ``phi(.)`` is :func:`coop_estimator.spatial.matrix_to_rpy`; a ``phi_reference`` (normally the
 previous sample's ``phi_k``) keeps roll and yaw on a continuous branch (no 2 pi jumps).
+
+The per-cycle path is written on Python floats (the scalar kernels of :mod:`coop_admittance.euler`):
+the same formulas, about 4x cheaper than a dozen 3-vector numpy calls.
 """
 
 from __future__ import annotations
@@ -24,10 +27,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from coop_admittance import euler
-from coop_admittance.euler import Motion
-from coop_estimator.spatial import invert_transform, matrix_to_rpy, rpy_to_matrix, skew
-from coop_estimator.validation import as_transform, as_vector
+from coop_admittance.euler import (Motion, _angles, _cross, _floats, _mm, _mv, _omega, _rates, _rot,
+                                   _T_dot_rates, _trig)
+from coop_estimator.spatial import invert_transform
+from coop_estimator.validation import as_transform
 
 
 @dataclass(frozen=True)
@@ -55,10 +58,12 @@ class ClosedChain:
         object.__setattr__(self, "T_obj_ee", T)
         object.__setattr__(self, "p_obj_ee", p)
         object.__setattr__(self, "R_obj_ee", R)
+        object.__setattr__(self, "_p", tuple(p.tolist()))
+        object.__setattr__(self, "_R", tuple(R.ravel().tolist()))
 
     def virtual_stick(self, phi_o: object) -> np.ndarray:
         """r_k = R(phi_o) p_obj_ee (3,) [m], world frame: from the object CoM to the grasp point (eq 5)."""
-        return rpy_to_matrix(as_vector("phi_o", phi_o, 3)) @ self.p_obj_ee
+        return np.array(_mv(_rot(_trig(*_floats("phi_o", phi_o, 3))), self._p))
 
     def ee_pose(self, x_o: object, phi_reference: object | None = None) -> np.ndarray:
         """x_k = [p_o + r_k; phi(R_o R_obj_ee)] (6,) [m, rad], world (eq 10, first and fourth rows).
@@ -67,13 +72,11 @@ class ClosedChain:
             x_o: (6,) object pose [p_o; phi_o], world.
             phi_reference: optional (3,) angles [rad] the result's roll/yaw branch is kept near.
         """
-        x_o = as_vector("x_o", x_o, 6)
-        ref = None if phi_reference is None else as_vector("phi_reference", phi_reference, 3)
-        R_o = rpy_to_matrix(x_o[3:])
-        out = np.empty(6)
-        out[:3] = x_o[:3] + R_o @ self.p_obj_ee
-        out[3:] = matrix_to_rpy(R_o @ self.R_obj_ee, ref)
-        return out
+        px, py, pz, r, p, y = _floats("x_o", x_o, 6)
+        ref = None if phi_reference is None else tuple(_floats("phi_reference", phi_reference, 3))
+        R_o = _rot(_trig(r, p, y))
+        rx, ry, rz = _mv(R_o, self._p)
+        return np.array((px + rx, py + ry, pz + rz) + _angles(_mm(R_o, self._R), ref))
 
     def ee_motion(self, x_o: object, x_o_dot: object, x_o_ddot: object,
                   phi_reference: object | None = None) -> Motion:
@@ -86,33 +89,37 @@ class ClosedChain:
             phi_reference: optional (3,) [rad] branch reference for phi_k (previous sample).
 
         Returns:
-            :class:`Motion` of end effector k, world, Euler coordinates.
+            :class:`Motion` of end effector k, world, Euler coordinates (new arrays).
 
         Raises:
             NumericalError: phi_k at pitch = +-pi/2 (T^-1 undefined).
         """
-        x_o = as_vector("x_o", x_o, 6)
-        xd_o = as_vector("x_o_dot", x_o_dot, 6)
-        xdd_o = as_vector("x_o_ddot", x_o_ddot, 6)
-        ref = None if phi_reference is None else as_vector("phi_reference", phi_reference, 3)
-        phi_o, phid_o, phidd_o = x_o[3:], xd_o[3:], xdd_o[3:]
-        R_o = rpy_to_matrix(phi_o)
-        T_o = euler.T(phi_o)
-        omega = T_o @ phid_o                                      # omega_o, world
-        alpha = euler.T_dot(phi_o, phid_o) @ phid_o + T_o @ phidd_o  # omega_o_dot, world
-        r = R_o @ self.p_obj_ee                                    # virtual stick r_k (eq 5)
-        S_r = skew(r)
-        x, xd, xdd = np.empty(6), np.empty(6), np.empty(6)
-        x[:3] = x_o[:3] + r                                        # eq 10, p_k
-        xd[:3] = xd_o[:3] - S_r @ omega                            # eq 10, p_k_dot
-        xdd[:3] = xdd_o[:3] - S_r @ alpha - skew(omega) @ (S_r @ omega)  # eq 10, p_k_ddot
-        phi_k = matrix_to_rpy(R_o @ self.R_obj_ee, ref)            # eq 10, phi_k
-        T_k_inv = euler.T_inv(phi_k)
-        phid_k = T_k_inv @ omega                                   # eq 10, phi_k_dot
-        x[3:] = phi_k
-        xd[3:] = phid_k
-        xdd[3:] = T_k_inv @ (alpha - euler.T_dot(phi_k, phid_k) @ phid_k)  # eq 10, phi_k_ddot
-        return Motion(x, xd, xdd)
+        x = _floats("x_o", x_o, 6)
+        xd = _floats("x_o_dot", x_o_dot, 6)
+        xdd = _floats("x_o_ddot", x_o_ddot, 6)
+        ref = None if phi_reference is None else tuple(_floats("phi_reference", phi_reference, 3))
+        t_o = _trig(x[3], x[4], x[5])
+        R_o = _rot(t_o)
+        phid_o = (xd[3], xd[4], xd[5])
+        omega = _omega(t_o, phid_o)                                  # omega_o = T(phi_o) phi_o_dot
+        td = _T_dot_rates(t_o, phid_o)
+        tw = _omega(t_o, (xdd[3], xdd[4], xdd[5]))
+        alpha = (td[0] + tw[0], td[1] + tw[1], td[2] + tw[2])       # T_dot phi_dot + T phi_ddot
+        r = _mv(R_o, self._p)                                        # virtual stick r_k (eq 5)
+        w_r = _cross(omega, r)                                       # -S(r) T phi_dot
+        a_r = _cross(alpha, r)                                       # -S(r) (T_dot phi_dot + T phi_ddot)
+        w_w_r = _cross(omega, w_r)                                   # -S(T phi_dot) S(r) T phi_dot
+        phi_k = _angles(_mm(R_o, self._R), ref)                      # eq 10, phi_k = phi(R_o R_k^o)
+        t_k = _trig(*phi_k)
+        phid_k = _rates(t_k, omega, phi_k[1])                        # eq 10, T^-1(phi_k) T(phi_o) phi_o_dot
+        tk = _T_dot_rates(t_k, phid_k)
+        phidd_k = _rates(t_k, (alpha[0] - tk[0], alpha[1] - tk[1], alpha[2] - tk[2]), phi_k[1])  # eq 10
+        out = np.array([
+            (x[0] + r[0], x[1] + r[1], x[2] + r[2]) + phi_k,                                        # eq 10, p_k
+            (xd[0] + w_r[0], xd[1] + w_r[1], xd[2] + w_r[2]) + phid_k,                             # p_k_dot
+            (xdd[0] + a_r[0] + w_w_r[0], xdd[1] + a_r[1] + w_w_r[1], xdd[2] + a_r[2] + w_w_r[2]) + phidd_k,
+        ])
+        return Motion(out[0], out[1], out[2])
 
     def object_pose(self, T_world_ee: object) -> np.ndarray:
         """T_world_obj (4, 4) from the end-effector pose: T_world_ee T_obj_ee^-1 (rigid grasp)."""

@@ -174,3 +174,87 @@ def pose_difference(x_a: np.ndarray, x_b: np.ndarray) -> np.ndarray:
     d = np.subtract(x_a, x_b)
     d[3:] = wrap_angle(d[3:])
     return d
+
+
+# ------------------------------------------------------------------------------------------------
+# Scalar kernels (package-internal): the same formulas on Python floats, for the per-cycle code
+# paths (closed chain, frames), where a dozen 3-vector numpy calls would cost more than the math.
+# A rotation is a row-major 9-tuple, a vector a 3-tuple; trig = (cr, sr, cp, sp, cy, sy).
+
+Trig = tuple[float, float, float, float, float, float]
+Mat9 = tuple[float, float, float, float, float, float, float, float, float]
+Vec3 = tuple[float, float, float]
+
+
+def _trig(r: float, p: float, y: float) -> Trig:
+    return math.cos(r), math.sin(r), math.cos(p), math.sin(p), math.cos(y), math.sin(y)
+
+
+def _rot(t: Trig) -> Mat9:
+    """R = Rz(yaw) Ry(pitch) Rx(roll)."""
+    cr, sr, cp, sp, cy, sy = t
+    return (cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr,
+            sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr,
+            -sp, cp * sr, cp * cr)
+
+
+def _mv(R: Mat9, v: Vec3) -> Vec3:
+    """R v."""
+    x, y, z = v
+    return (R[0] * x + R[1] * y + R[2] * z, R[3] * x + R[4] * y + R[5] * z, R[6] * x + R[7] * y + R[8] * z)
+
+
+def _mm(A: Mat9, B: Mat9) -> Mat9:
+    """A B."""
+    return tuple(A[3 * i] * B[k] + A[3 * i + 1] * B[3 + k] + A[3 * i + 2] * B[6 + k]
+                 for i in range(3) for k in range(3))  # type: ignore[return-value]
+
+
+def _cross(a: Vec3, b: Vec3) -> Vec3:
+    return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
+
+
+def _omega(t: Trig, rates: Vec3) -> Vec3:
+    """T(phi) phi_dot."""
+    _, _, cp, sp, cy, sy = t
+    rd, pd, yd = rates
+    return (cy * cp * rd - sy * pd, sy * cp * rd + cy * pd, yd - sp * rd)
+
+
+def _T_dot_rates(t: Trig, rates: Vec3) -> Vec3:
+    """T_dot(phi, phi_dot) phi_dot."""
+    _, _, cp, sp, cy, sy = t
+    rd, pd, yd = rates
+    return ((-sy * cp * yd - cy * sp * pd) * rd - cy * yd * pd,
+            (cy * cp * yd - sy * sp * pd) * rd - sy * yd * pd,
+            -cp * pd * rd)
+
+
+def _rates(t: Trig, w: Vec3, pitch: float, min_cos_pitch: float = MIN_COS_PITCH) -> Vec3:
+    """T(phi)^-1 omega (raises NumericalError at pitch = +-pi/2, like :func:`T_inv`)."""
+    _, _, cp, sp, cy, sy = t
+    if abs(cp) < min_cos_pitch:
+        raise NumericalError(
+            f"T_inv: pitch = {pitch:.9g} rad is within {min_cos_pitch:g} (in cos) of +-pi/2, the singularity "
+            "of the roll-pitch-yaw angles; Euler rates are undefined there")
+    rd = (cy * w[0] + sy * w[1]) / cp
+    return (rd, -sy * w[0] + cy * w[1], w[2] + sp * rd)
+
+
+def _angles(R: Mat9, reference: Vec3 | None) -> Vec3:
+    """phi(R), as :func:`coop_estimator.spatial.matrix_to_rpy` (same branch rules)."""
+    sp = -R[6]
+    pitch = math.asin(min(1.0, max(-1.0, sp)))
+    if abs(sp) < 1.0 - 1e-12:
+        roll, yaw = math.atan2(R[7], R[8]), math.atan2(R[3], R[0])
+    else:  # gimbal lock: only yaw -/+ roll is defined; put it all in yaw
+        roll, yaw = 0.0, math.atan2(-R[1], R[4])
+    if reference is not None:
+        roll = reference[0] + _wrap(roll - reference[0])
+        yaw = reference[2] + _wrap(yaw - reference[2])
+    return roll, pitch, yaw
+
+
+def _wrap(a: float) -> float:
+    """a wrapped to [-pi, pi)."""
+    return (a + math.pi) % (2.0 * math.pi) - math.pi

@@ -18,9 +18,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from coop_admittance import euler
-from coop_admittance.euler import Motion
-from coop_estimator.spatial import invert_transform, matrix_to_rpy, rpy_to_matrix
+from coop_admittance.euler import (Motion, _angles, _floats, _mm, _mv, _omega, _rates, _rot, _T_dot_rates,
+                                   _trig)
+from coop_estimator.spatial import invert_transform
 from coop_estimator.validation import as_transform, as_vector
 
 
@@ -43,6 +43,10 @@ class BaseFrame:
         Ti.setflags(write=False)
         object.__setattr__(self, "T_world_base", T)
         object.__setattr__(self, "T_base_world", Ti)
+        object.__setattr__(self, "_R_wb", tuple(T[:3, :3].ravel().tolist()))
+        object.__setattr__(self, "_t_wb", tuple(T[:3, 3].tolist()))
+        object.__setattr__(self, "_R_bw", tuple(Ti[:3, :3].ravel().tolist()))
+        object.__setattr__(self, "_t_bw", tuple(Ti[:3, 3].tolist()))
 
     # --------------------------------------------------------------------------- poses
     def pose_to_base(self, T_world_x: object) -> np.ndarray:
@@ -102,35 +106,53 @@ class BaseFrame:
 
         The form the CLIK takes: pose matrix and twist feed-forward [v; omega] in base axes.
         """
-        x = as_vector("x", x, 6)
-        tw = euler.generalized_to_twist(x[3:], as_vector("x_dot", x_dot, 6))
-        T_wx = np.eye(4)
-        T_wx[:3, :3] = rpy_to_matrix(x[3:])
-        T_wx[:3, 3] = x[:3]
-        return self.T_base_world @ T_wx, _rotate6(self.T_base_world[:3, :3], tw)
+        px, py, pz, r, p, y = _floats("x", x, 6)
+        xd = _floats("x_dot", x_dot, 6)
+        t = _trig(r, p, y)
+        R, Rw = self._R_bw, _rot(t)
+        tb = self._t_bw
+        out = np.eye(4)
+        out[:3, :3] = np.reshape(_mm(R, Rw), (3, 3))
+        out[:3, 3] = np.add(_mv(R, (px, py, pz)), tb)
+        twist = np.array(_mv(R, (xd[0], xd[1], xd[2])) + _mv(R, _omega(t, (xd[3], xd[4], xd[5]))))
+        return out, twist
 
     # --------------------------------------------------------------------------- internals
     @staticmethod
     def _pose_vector(T_ab: np.ndarray, x_b: np.ndarray, phi_reference: object | None) -> np.ndarray:
-        ref = None if phi_reference is None else as_vector("phi_reference", phi_reference, 3)
-        R = T_ab[:3, :3]
-        out = np.empty(6)
-        out[:3] = R @ x_b[:3] + T_ab[:3, 3]
-        out[3:] = matrix_to_rpy(R @ rpy_to_matrix(x_b[3:]), ref)
-        return out
+        ref = None if phi_reference is None else tuple(_floats("phi_reference", phi_reference, 3))
+        R = tuple(T_ab[:3, :3].ravel().tolist())
+        p = _mv(R, tuple(x_b[:3].tolist()))
+        t = T_ab[:3, 3]
+        return np.array((p[0] + t[0], p[1] + t[1], p[2] + t[2]) + _angles(_mm(R, _rot(_trig(*x_b[3:].tolist()))), ref))
 
     def _motion(self, T_ab: np.ndarray, x: object, x_dot: object, x_ddot: object,
                 phi_reference: object | None) -> Motion:
-        x_b = as_vector("x", x, 6)
-        xd_b = as_vector("x_dot", x_dot, 6)
-        xdd_b = as_vector("x_ddot", x_ddot, 6)
-        R = T_ab[:3, :3]
-        x_a = self._pose_vector(T_ab, x_b, phi_reference)
-        tw = _rotate6(R, euler.generalized_to_twist(x_b[3:], xd_b))
-        acc = _rotate6(R, euler.generalized_to_twist_acc(x_b[3:], xd_b, xdd_b))
-        xd_a = euler.twist_to_generalized(x_a[3:], tw)
-        xdd_a = euler.twist_acc_to_generalized_acc(x_a[3:], xd_a, acc)
-        return Motion(x_a, xd_a, xdd_a)
+        """A motion in frame b expressed in frame a (both inertial): poses compose, twists rotate."""
+        xb = _floats("x", x, 6)
+        xdb = _floats("x_dot", x_dot, 6)
+        xddb = _floats("x_ddot", x_ddot, 6)
+        ref = None if phi_reference is None else tuple(_floats("phi_reference", phi_reference, 3))
+        R = self._R_bw if T_ab is self.T_base_world else self._R_wb
+        t_ab = self._t_bw if T_ab is self.T_base_world else self._t_wb
+        t_b = _trig(xb[3], xb[4], xb[5])
+        phid_b = (xdb[3], xdb[4], xdb[5])
+        pa = _mv(R, (xb[0], xb[1], xb[2]))
+        phi_a = _angles(_mm(R, _rot(t_b)), ref)
+        t_a = _trig(*phi_a)
+        omega = _mv(R, _omega(t_b, phid_b))                        # omega_a = R omega_b
+        td = _T_dot_rates(t_b, phid_b)
+        tw = _omega(t_b, (xddb[3], xddb[4], xddb[5]))
+        alpha = _mv(R, (td[0] + tw[0], td[1] + tw[1], td[2] + tw[2]))  # alpha_a = R alpha_b
+        phid_a = _rates(t_a, omega, phi_a[1])                      # T^-1(phi_a) omega_a
+        tk = _T_dot_rates(t_a, phid_a)
+        phidd_a = _rates(t_a, (alpha[0] - tk[0], alpha[1] - tk[1], alpha[2] - tk[2]), phi_a[1])
+        out = np.array([
+            (pa[0] + t_ab[0], pa[1] + t_ab[1], pa[2] + t_ab[2]) + phi_a,
+            _mv(R, (xdb[0], xdb[1], xdb[2])) + phid_a,
+            _mv(R, (xddb[0], xddb[1], xddb[2])) + phidd_a,
+        ])
+        return Motion(out[0], out[1], out[2])
 
 
 def _rotate6(R: np.ndarray, v: np.ndarray) -> np.ndarray:
