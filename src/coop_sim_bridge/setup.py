@@ -18,7 +18,7 @@ setup(
     license='BSD-3-Clause',
     entry_points={
         'console_scripts': [
-
+            'bridge_node = coop_sim_bridge.bridge_node:main',
         ],
     },
 )

@@ -108,8 +108,12 @@ class ArmStatusInfo:
 
 @dataclass(frozen=True)
 class StepOutput:
-    """Results of one physics step (state s): ground truth and the F/T readings of the step."""
+    """Results of one physics step (state s): ground truth and the F/T readings of the step.
 
+    Attributes: stamp_ns [ns] sim time of state s; ground_truth; wrenches of the due F/T sensors.
+    """
+
+    stamp_ns: int
     ground_truth: GroundTruthSample
     wrenches: tuple[WrenchSample, ...]
 
@@ -369,7 +373,7 @@ class CellSimulation:
         self._due = ()
         if not np.all(np.isfinite(d.qpos)):
             raise NumericalError(f"the simulation diverged at step {self._step} (non-finite qpos)")
-        return StepOutput(ground_truth=truth, wrenches=tuple(wrenches))
+        return StepOutput(stamp_ns=stamp, ground_truth=truth, wrenches=tuple(wrenches))
 
     def step(self, commands: dict[int, tuple[int, object]] | None = None) -> tuple[tuple[ArmSample, ...], StepOutput]:
         """One whole step with ``commands`` {robot_id: (mode, values)} for the due arms (tests, benchmark).

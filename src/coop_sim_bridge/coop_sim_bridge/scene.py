@@ -217,6 +217,9 @@ def build_scene(config: SceneConfig) -> SceneModel:
     opt.gravity = np.asarray(config.physics.gravity)
     opt.iterations = config.physics.solver_iterations
     opt.integrator = mujoco.mjtIntegrator.mjINT_EULER  # mj_step1/mj_step2 split, explicit torques
+    # Euler is implicit in joint damping by default; explicit keeps M dqd/dt + c = tau_J + tau_ext exact
+    # (the URDF damping of 0.003 N m s/rad is far inside the explicit stability bound)
+    opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_EULERDAMP)
     opt.jacobian = mujoco.mjtJacobian.mjJAC_DENSE      # efc_J read as (nefc, nv) by ground_truth
     spec.compiler.fusestatic = True
     grasps = {r.id: r.grasp.matrix for r in config.robots if r.grasp is not None}

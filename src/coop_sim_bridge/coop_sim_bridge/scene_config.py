@@ -224,9 +224,9 @@ class SoftConstraint:
 
 def _soft(path: str, value: object) -> SoftConstraint:
     f = _Fields(path, value)
-    out = SoftConstraint(**{k: f.get(k, lambda p, v: v) for k in ("solref", "solimp") if f.has(k)})
+    kwargs = {k: f.get(k, lambda p, v: v) for k in ("solref", "solimp") if f.has(k)}
     f.done(("solref", "solimp"))
-    return out
+    return _prefixed(path, lambda: SoftConstraint(**kwargs))
 
 
 @dataclass(frozen=True)

@@ -1,0 +1,336 @@
+"""``bridge_node``: the rclpy shell around :class:`coop_sim_bridge.cell.CellSimulation`.
+
+    ros2 run coop_sim_bridge bridge_node --ros-args -p scene_file:=config/scenes/panda3_board.yaml
+
+Per physics step s (both modes): ``/clock`` = t_s, ``ArmState`` (seq = the arm's cycle counter) of
+every arm whose hardware cycle starts at s; then the commands answering them are collected; then
+the step is integrated and ``/ground_truth/state`` (every ``ground_truth_rate_divisor`` steps), the
+due wrist F/T readings and ``ArmStatus`` (on change, and every ``status_period_s`` of sim time) are
+published, all stamped t_s.
+
+* lockstep: integrate as soon as every due arm whose ``joint_command`` topic has a publisher has
+  an accepted command for the cycle, or ``lockstep_timeout_s`` of wall time after the states were
+  published (the missing ones count as missed). Deterministic for a deterministic controller.
+* realtime: states are published at ``t0 + s dt / realtime_factor`` of wall time; commands that
+  are not there by the next publication count as missed.
+
+The node installs its own SIGINT/SIGTERM handlers: either signal ends the loop between two steps,
+the node writes ``stats_file`` (if set), shuts down and the process exits 0.
+"""
+
+from __future__ import annotations
+
+import json
+import signal
+import sys
+import time
+from collections import Counter
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import rclpy
+from coop_msgs.msg import ArmState, ArmStatus, GroundTruth, JointCommand
+from coop_msgs.srv import ResetArm
+from geometry_msgs.msg import WrenchStamped
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.signals import SignalHandlerOptions
+from rosgraph_msgs.msg import Clock
+
+from coop_estimator import topics
+from coop_estimator.errors import CoopError
+from coop_estimator.ros_params import declare_and_read, help_text
+from coop_sim_bridge import messages as M
+from coop_sim_bridge.cell import ArmSample, CellSimulation, StepOutput
+from coop_sim_bridge.params import PARAMS, SUMMARY
+from coop_sim_bridge.scene_config import load_scene
+
+#: wall time between two publications of /clock while waiting at start [s]
+_START_CLOCK_PERIOD = 0.05
+#: realtime: a publication later than this behind schedule restarts the schedule [s]
+_MAX_LAG = 0.05
+
+
+class _Pacing:
+    """Wall-clock statistics of the step publications (realtime pacing accuracy)."""
+
+    def __init__(self) -> None:
+        self.publish_times: list[float] = []
+        self.lateness: list[float] = []
+        self.overruns = 0
+
+    def summary(self, period: float) -> dict[str, Any]:
+        t = np.asarray(self.publish_times)
+        if t.size < 3:
+            return {"steps": int(t.size)}
+        dt = np.diff(t)
+        late = np.asarray(self.lateness) if self.lateness else np.zeros(1)
+        return {"steps": int(t.size), "wall_s": float(t[-1] - t[0]), "period_nominal_s": period,
+                "period_mean_s": float(dt.mean()), "period_std_s": float(dt.std()),
+                "period_p99_s": float(np.percentile(dt, 99)), "period_max_s": float(dt.max()),
+                "lateness_mean_s": float(late.mean()), "lateness_p99_s": float(np.percentile(late, 99)),
+                "rate_hz": float((t.size - 1) / (t[-1] - t[0])), "overruns": self.overruns}
+
+
+#: arm states, commands, F/T: reliable (a lockstep run must not lose a sample), 100 deep
+STREAM_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100, reliability=ReliabilityPolicy.RELIABLE,
+                        durability=DurabilityPolicy.VOLATILE)
+#: arm status: the last one is delivered to late subscribers
+LATCHED_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                         durability=DurabilityPolicy.TRANSIENT_LOCAL)
+#: /clock: rclpy's time source subscribes best effort, depth 1 (a reliable writer matches it)
+CLOCK_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                       durability=DurabilityPolicy.VOLATILE)
+#: ground truth: reliable and deep, for the recorder
+GROUND_TRUTH_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000, reliability=ReliabilityPolicy.RELIABLE,
+                              durability=DurabilityPolicy.VOLATILE)
+
+
+class BridgeNode(Node):
+    """The bridge node (see the module docstring)."""
+
+    def __init__(self, stop: dict[str, bool]) -> None:
+        super().__init__("bridge", start_parameter_services=False)
+        self._stop = stop
+        self.p = declare_and_read(self, PARAMS)
+        self.cell = CellSimulation(load_scene(self.p["scene_file"]))
+        cfg = self.cell.config
+        self.get_logger().info(f"scene '{cfg.name}': {cfg.n_robots} arms "
+                               f"({', '.join(r.profile for r in cfg.robots)}), dt = {self.cell.dt:g} s, "
+                               f"mode {self.p['mode']}")
+        self._names = [list(a.index.joint_names) for a in self.cell.arms]
+        self._executor = SingleThreadedExecutor(context=self.context)
+        self._executor.add_node(self)
+        self._clock_pub = self.create_publisher(Clock, topics.CLOCK, CLOCK_QOS)
+        self._state_pubs = [self.create_publisher(ArmState, topics.arm_state(k), STREAM_QOS)
+                            for k in range(cfg.n_robots)]
+        self._status_pubs = [self.create_publisher(ArmStatus, topics.arm_status(k), LATCHED_QOS)
+                             for k in range(cfg.n_robots)]
+        self._wrench_pubs = {r.id: self.create_publisher(WrenchStamped, topics.wrist_wrench(r.id), STREAM_QOS)
+                             for r in cfg.robots if r.ft_sensor is not None}
+        self._gt_pub = self.create_publisher(GroundTruth, topics.GROUND_TRUTH, GROUND_TRUTH_QOS)
+        self._cmd_subs = [self.create_subscription(JointCommand, topics.joint_command(k),
+                                                   lambda msg, k=k: self._on_command(k, msg), STREAM_QOS)
+                          for k in range(cfg.n_robots)]
+        self._reset_srv = self.create_service(ResetArm, topics.RESET_ARM, self._on_reset)
+        self._status_every = max(1, int(round(self.p["status_period_s"] / self.cell.dt)))
+        self._last_code = [None] * cfg.n_robots
+        self._rejections = [Counter() for _ in range(cfg.n_robots)]
+        self._last_log = [0.0] * cfg.n_robots
+        self._last_reject_text = [""] * cfg.n_robots
+        self.pacing = _Pacing()
+        self._timeouts = 0
+        self._t_start = time.monotonic()
+
+    # ------------------------------------------------------------ callbacks
+    def _on_command(self, k: int, msg: Any) -> None:
+        values = np.frombuffer(msg.values, dtype=np.float64) if len(msg.values) else np.zeros(0)
+        reason = self.cell.submit(k, int(msg.seq), int(msg.mode), values, claimed_id=int(msg.robot_id))
+        if reason is not None:
+            self._rejections[k][reason.value] += 1
+            self._last_reject_text[k] = (f"seq {msg.seq} mode {msg.mode} robot_id {msg.robot_id} "
+                                         f"{len(msg.values)} values")
+            self._log_rejections(k)
+
+    def _log_rejections(self, k: int, force: bool = False) -> None:
+        now = time.monotonic()
+        counts = self._rejections[k]
+        if not counts or (not force and now - self._last_log[k] < self.p["log_period_s"]):
+            return
+        detail = ", ".join(f"{reason}: {n}" for reason, n in sorted(counts.items()))
+        self.get_logger().warning(f"robot {k}: {sum(counts.values())} commands rejected ({detail}); "
+                                  f"last: {self._last_reject_text[k]}")
+        counts.clear()
+        self._last_log[k] = now
+
+    def _on_reset(self, request: Any, response: Any) -> Any:
+        ids = range(len(self.cell.arms)) if request.robot_id == request.ALL else [int(request.robot_id)]
+        results = [self.cell.reset_arm(k) for k in ids]
+        response.success = all(ok for ok, _ in results)
+        response.message = "; ".join(text for _, text in results)
+        self.get_logger().info(f"reset_arm({request.robot_id}): {response.message}")
+        for k in ids:
+            if 0 <= k < len(self.cell.arms):
+                self._publish_status(k, self.cell.time_ns)
+        return response
+
+    # ------------------------------------------------------------ publishing
+    def _publish_states(self, samples: tuple[ArmSample, ...]) -> None:
+        self._clock_pub.publish(M.clock_msg(self.cell.time_ns))
+        for s in samples:
+            self._state_pubs[s.robot_id].publish(M.arm_state_msg(s, self._names[s.robot_id]))
+
+    def _publish_status(self, k: int, stamp_ns: int) -> None:
+        info = self.cell.status(k)
+        self._status_pubs[k].publish(M.arm_status_msg(info, stamp_ns))
+        if info.code != self._last_code[k]:
+            if self._last_code[k] is not None:
+                log = self.get_logger().error if info.code else self.get_logger().info
+                log(f"robot {k}: {info.code.name} {info.text}")
+            self._last_code[k] = info.code
+
+    def _publish_outputs(self, out: StepOutput, step: int) -> None:
+        for w in out.wrenches:
+            self._wrench_pubs[w.robot_id].publish(M.wrench_msg(w))
+        if step % self.p["ground_truth_rate_divisor"] == 0:
+            self._gt_pub.publish(M.ground_truth_msg(out.ground_truth, out.stamp_ns))
+        periodic = step % self._status_every == 0
+        for k in range(len(self.cell.arms)):
+            if periodic or self.cell.arms[k].hw.status.code != self._last_code[k]:
+                self._publish_status(k, out.stamp_ns)
+
+    # ------------------------------------------------------------ loops
+    def _spin(self, timeout: float) -> None:
+        self._executor.spin_once(timeout_sec=max(0.0, timeout))
+
+    def _unmatched(self) -> list[int]:
+        """Arms whose state has no subscriber or whose command topic has no publisher."""
+        return [k for k in range(len(self.cell.arms))
+                if self._state_pubs[k].get_subscription_count() == 0
+                or self._cmd_subs[k].get_publisher_count() == 0]
+
+    def _wait_for_peers(self) -> None:
+        deadline = time.monotonic() + self.p["start_timeout_s"]
+        next_clock = 0.0
+        while not self._stop["flag"]:
+            missing = self._unmatched()
+            now = time.monotonic()
+            if not missing or now >= deadline:
+                if missing:
+                    self.get_logger().warning(f"start: arms {missing} have no controller after "
+                                              f"{self.p['start_timeout_s']} s; starting without them")
+                return
+            if now >= next_clock:  # let use_sim_time nodes see t = 0 while they start
+                self._clock_pub.publish(M.clock_msg(self.cell.time_ns))
+                next_clock = now + _START_CLOCK_PERIOD
+            self._spin(min(0.02, deadline - now))
+
+    def _done(self) -> bool:
+        limit = self.p["duration_s"]
+        return self._stop["flag"] or (limit > 0 and self.cell.time_ns * 1e-9 >= limit - 1e-12)
+
+    def run(self) -> None:
+        for k in range(len(self.cell.arms)):
+            self._publish_status(k, 0)
+        self._wait_for_peers()
+        self._t_start = time.monotonic()
+        if self.p["mode"] == "lockstep":
+            self._run_lockstep()
+        else:
+            self._run_realtime()
+
+    def _run_lockstep(self) -> None:
+        cell, timeout = self.cell, self.p["lockstep_timeout_s"]
+        subs = self._cmd_subs
+        while not self._done():
+            step = cell.step_index
+            samples = cell.begin_step()
+            self._publish_states(samples)
+            t_pub = time.monotonic()
+            self.pacing.publish_times.append(t_pub)
+            while True:
+                pending = [k for k in cell.waiting_for() if subs[k].get_publisher_count() > 0]
+                if not pending or self._stop["flag"]:
+                    break
+                remaining = timeout - (time.monotonic() - t_pub)
+                if remaining <= 0.0:
+                    self._timeouts += 1
+                    break
+                self._spin(min(remaining, 0.05))
+            self._publish_outputs(cell.finish_step(), step)
+
+    def _run_realtime(self) -> None:
+        cell = self.cell
+        period = cell.dt / self.p["realtime_factor"]
+        next_pub = time.monotonic()
+        while not self._done():
+            while True:  # until the publication time: callbacks (late commands, resets)
+                wait = next_pub - time.monotonic()
+                if wait <= 0.0:
+                    break
+                self._spin(wait)
+            now = time.monotonic()
+            self.pacing.publish_times.append(now)
+            self.pacing.lateness.append(now - next_pub)
+            step = cell.step_index
+            self._publish_states(cell.begin_step())
+            deadline = next_pub + period
+            while cell.waiting_for() and not self._stop["flag"]:
+                remaining = deadline - time.monotonic()
+                if remaining <= 0.0:
+                    break
+                self._spin(remaining)
+            self._publish_outputs(cell.finish_step(), step)
+            next_pub = deadline
+            if time.monotonic() - next_pub > _MAX_LAG:  # far behind: restart the schedule
+                self.pacing.overruns += 1
+                next_pub = time.monotonic()
+
+    # ------------------------------------------------------------ shutdown
+    def report(self) -> dict[str, Any]:
+        cell = self.cell
+        wall = time.monotonic() - self._t_start
+        sim = cell.time_ns * 1e-9
+        period = cell.dt / (self.p["realtime_factor"] if self.p["mode"] == "realtime" else 1.0)
+        return {"mode": self.p["mode"], "steps": cell.step_index, "sim_time_s": sim, "wall_time_s": wall,
+                "realtime_factor": sim / wall if wall > 0 else None, "lockstep_timeouts": self._timeouts,
+                "pacing": self.pacing.summary(period), "unknown_robot_commands": cell.unknown_robot_commands,
+                "arms": [{"robot_id": s.robot_id, "code": s.code.name, "text": s.text, "seq": s.seq,
+                          "missed_commands": s.missed_commands, "rejected_commands": s.rejected_commands}
+                         for s in (cell.status(k) for k in range(len(cell.arms)))]}
+
+    def close(self) -> None:
+        try:
+            for k in range(len(self.cell.arms)):
+                self._log_rejections(k, force=True)
+            rep = self.report()
+            self.get_logger().info(
+                f"stopped after {rep['steps']} steps: sim {rep['sim_time_s']:.3f} s in wall "
+                f"{rep['wall_time_s']:.3f} s (x{rep['realtime_factor'] or 0:.2f}), "
+                f"{rep['lockstep_timeouts']} lockstep timeouts")
+            if self.p["stats_file"]:
+                path = Path(self.p["stats_file"])
+                path.parent.mkdir(parents=True, exist_ok=True)
+                path.write_text(json.dumps(rep, indent=2))
+        finally:
+            self._executor.remove_node(self)
+            self._executor.shutdown(timeout_sec=0.0)
+            self.destroy_node()
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point (console script ``bridge_node``)."""
+    argv = list(sys.argv if argv is None else argv)
+    user_args = argv[1:argv.index("--ros-args")] if "--ros-args" in argv else argv[1:]
+    if "-h" in user_args or "--help" in user_args:
+        print(help_text("coop_sim_bridge bridge_node", SUMMARY, PARAMS), end="")
+        return 0
+    stop = {"flag": False}
+
+    def _on_signal(signum: int, _frame: object) -> None:
+        stop["flag"] = True
+
+    signal.signal(signal.SIGINT, _on_signal)
+    signal.signal(signal.SIGTERM, _on_signal)
+
+    rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
+    node = None
+    try:
+        try:
+            node = BridgeNode(stop)
+        except CoopError as exc:
+            print(f"bridge_node: {exc}", file=sys.stderr)
+            return 2
+        node.run()
+        return 0
+    finally:
+        if node is not None:
+            node.close()
+        if rclpy.ok():
+            rclpy.shutdown()
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,38 @@
+"""Parameters of ``bridge_node``, declared once (rclpy descriptors, validation, ``--help``, docs table)."""
+
+from __future__ import annotations
+
+from coop_estimator.ros_params import ParamSpec
+
+SUMMARY = ("MuJoCo bridge: owns the simulated cell of a scene file and gives each arm the interface of its "
+           "hardware (Panda FCI at 1 kHz, ESTUN EtherCAT CSP at 5 ms, wrist F/T), plus /clock and "
+           "ground truth. Stops cleanly on SIGINT/SIGTERM.")
+
+PARAMS: tuple[ParamSpec, ...] = (
+    ParamSpec("scene_file", "string", None,
+              "scene YAML (a scene mapping, or a file with a top-level 'scene:' mapping, e.g. an experiment "
+              "scenario)", check=lambda v: None if v else "a non-empty path"),
+    ParamSpec("mode", "string", "lockstep",
+              "time mode: 'lockstep' (advance when every due arm's command for the cycle arrived, or after "
+              "lockstep_timeout_s; deterministic) or 'realtime' (paced by the wall clock)",
+              choices=("lockstep", "realtime")),
+    ParamSpec("lockstep_timeout_s", "double", 1.0,
+              "lockstep: wall time to wait for the due commands of a step before they count as missed [s]",
+              low=1e-4, high=3600.0),
+    ParamSpec("start_timeout_s", "double", 30.0,
+              "wall time to wait at start until every arm's arm_state has a subscriber and its "
+              "joint_command a publisher; 0 starts at once [s]", low=0.0, high=3600.0),
+    ParamSpec("ground_truth_rate_divisor", "int", 1,
+              "publish /ground_truth/state every n-th physics step", low=1, high=100000),
+    ParamSpec("status_period_s", "double", 0.1,
+              "ArmStatus period in sim time (also published on every change) [s]", low=1e-3, high=60.0),
+    ParamSpec("duration_s", "double", 0.0,
+              "stop (exit 0) when the sim time reaches this; 0 runs until SIGINT/SIGTERM [s]", low=0.0),
+    ParamSpec("realtime_factor", "double", 1.0,
+              "realtime mode: sim seconds per wall second (1 = real time)", low=0.01, high=100.0),
+    ParamSpec("log_period_s", "double", 1.0,
+              "minimum wall time between two warnings about rejected commands of one arm [s]",
+              low=0.0, high=3600.0),
+    ParamSpec("stats_file", "string", "",
+              "if set, a JSON file written at exit: steps, sim/wall time, pacing statistics, per-arm counters"),
+)
