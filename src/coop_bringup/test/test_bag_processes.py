@@ -24,7 +24,7 @@ from rosbags.rosbag2 import Reader as RosbagsReader
 
 from coop_bringup import ros2_run
 from coop_bringup.bag import BagReader, BagWriter, QosProfile, type_description_hash
-from coop_bringup.bag.loadgen import index_of, kind_of, make_message
+from coop_bringup.bag.loadgen import index_of, make_message
 from coop_bringup.msgtools import to_plain
 
 pytestmark = pytest.mark.integration
@@ -246,6 +246,23 @@ def test_play_loop_stops_cleanly_on_sigint(ros_domain, tmp_path):
         _kill(player)
     assert player.returncode == 0, err
     assert "stopped: published" in err
+
+
+def test_recorder_stops_cleanly_on_sigterm(ros_domain, tmp_path):
+    rec = None
+    try:
+        rec = _recorder(tmp_path / "term", "topics:=['/nobody/publishes/this']")
+        deadline = time.monotonic() + 30
+        while time.monotonic() < deadline and not (tmp_path / "term" / "term_0.mcap").exists():
+            time.sleep(0.05)
+        time.sleep(0.3)
+        rec.send_signal(signal.SIGTERM)
+        _, err = rec.communicate(timeout=20)
+    finally:
+        _kill(rec)
+    assert rec.returncode == 0, err
+    with RosbagsReader(tmp_path / "term") as reader:
+        assert reader.message_count == 0
 
 
 def test_recorder_rejects_bad_parameters_by_name(ros_domain, tmp_path):

@@ -20,6 +20,8 @@ import sys
 import time
 from typing import Any, Sequence
 
+from ..msgtools import import_type
+
 KINDS = ("coop_msgs/msg/WrenchBank", "coop_msgs/msg/ArmState", "geometry_msgs/msg/WrenchStamped")
 JOINTS = tuple(f"joint{j + 1}" for j in range(7))
 
@@ -30,8 +32,6 @@ def kind_of(topic_index: int) -> str:
 
 def make_message(kind: str, k: int, i: int) -> Any:
     """Message ``i`` of topic ``k`` (deterministic; ``header.stamp`` = ``i`` ms)."""
-    from ..msgtools import import_type
-
     msg = import_type(kind)()
     msg.header.stamp.sec = i // 1000
     msg.header.stamp.nanosec = (i % 1000) * 1_000_000
@@ -81,8 +81,6 @@ def main(argv: Sequence[str] | None = None) -> int:
     import rclpy
     from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
     from rclpy.signals import SignalHandlerOptions
-
-    from ..msgtools import import_type
 
     stop = {"flag": False}
     for s in (signal.SIGINT, signal.SIGTERM):

@@ -21,7 +21,8 @@ from typing import Any, Callable, Sequence
 
 from coop_estimator.errors import ConfigurationError
 
-from .qos import adapt_offer_to_recorded_offers, to_rclpy
+from ..msgtools import import_type
+from .qos import adapt_offer_to_recorded_offers, apply_override, to_rclpy
 from .reader import BagReader
 
 SLEEP_SLICE_S = 0.05
@@ -83,9 +84,6 @@ class Player:
 
     def __init__(self, node: Any, reader: BagReader, options: PlayOptions) -> None:
         from rclpy.qos import QoSProfile, ReliabilityPolicy
-
-        from ..msgtools import import_type
-        from .qos import apply_override
 
         self._node = node
         self._reader = reader

@@ -34,6 +34,7 @@ from .mcap_records import MAGIC
 from .metadata import (METADATA_FILENAME, NO_START, BagMetadata, FileInformation, TopicInformation,
                        TopicMetadata, read_metadata)
 from .qos import parse_profiles
+from .writer import ros_distro
 
 
 @dataclass(frozen=True)
@@ -84,7 +85,7 @@ class BagReader:
         self.path, self._paths = resolve_bag(path)
         self._files = [open(f, "rb") for f in self._paths]
         try:
-            self._readers = []
+            self._readers: list[Any] = []
             for f, p in zip(self._files, self._paths):
                 if not _has_footer(f):
                     raise ConfigurationError("bag", str(p), "a complete MCAP file (no footer: the recorder "
@@ -123,8 +124,6 @@ class BagReader:
         return out
 
     def _derived_metadata(self) -> BagMetadata:
-        from .writer import ros_distro
-
         stats = [s.statistics for s in self._summaries]
         total = sum(st.message_count for st in stats if st)
         starts = [st.message_start_time for st in stats if st and st.message_count]

@@ -289,6 +289,10 @@ class Recorder:
 
     # ------------------------------------------------------------------ closing
 
+    def abort(self) -> None:
+        """Close the file as it is after a failure (``coop-bag recover`` completes it)."""
+        self._bag.abort()
+
     def close(self) -> RecorderResult:
         """Close the bag (summary and metadata.yaml). Idempotent."""
         if self._closed is None:
@@ -358,7 +362,6 @@ def main(argv: Sequence[str] | None = None) -> int:
     signal.signal(signal.SIGTERM, on_signal)
     rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
     node = None
-    recorder = None
     try:
         node = rclpy.create_node(NODE_NAME, start_parameter_services=False)
         try:
@@ -368,12 +371,14 @@ def main(argv: Sequence[str] | None = None) -> int:
             print(f"{NODE_NAME}: {exc}", file=sys.stderr)
             return 2
         node.get_logger().info(f"Recording into {config.output}")
-        recorder.run(lambda: stop["flag"])
+        try:
+            recorder.run(lambda: stop["flag"])
+        except BaseException:
+            recorder.abort()
+            raise
+        print(recorder.close().summary(), file=sys.stderr, flush=True)
         return 0
     finally:
-        if recorder is not None:
-            result = recorder.close()
-            print(result.summary(), file=sys.stderr, flush=True)
         if node is not None:
             node.destroy_node()
         rclpy.try_shutdown()

@@ -29,7 +29,11 @@ from .mcap_writer import McapStats, McapWriter
 from .metadata import (METADATA_FILENAME, NO_START, BagMetadata, FileInformation, TopicInformation,
                        TopicMetadata, read_metadata, serialized_metadata, write_metadata)
 from .qos import parse_profiles
-from .writer import ros_distro
+from .writer import build_metadata, ros_distro
+
+
+_Salvaged = tuple[dict[int, SchemaRecord], dict[int, ChannelRecord], McapStats]
+"""Schemas, channels and statistics of one storage file."""
 
 
 @dataclass(frozen=True)
@@ -90,7 +94,7 @@ def recover(path: str | Path, *, keep_backup: bool = True) -> RecoverReport:
             old_meta = None
     files = _storage_files(bag, old_meta)
     results = []
-    per_file: list[tuple[dict[int, SchemaRecord], dict[int, ChannelRecord], McapStats]] = []
+    per_file: list[_Salvaged] = []
     for f in files:
         complete = _read_complete(f)
         if complete is not None:
@@ -116,7 +120,7 @@ def _storage_files(bag: Path, old_meta: BagMetadata | None) -> list[Path]:
     return files
 
 
-def _read_complete(path: Path) -> tuple[dict[int, SchemaRecord], dict[int, ChannelRecord], McapStats] | None:
+def _read_complete(path: Path) -> _Salvaged | None:
     """Schemas, channels and statistics of a complete file (valid footer and summary), else None."""
     from mcap.reader import make_reader
 
@@ -142,7 +146,11 @@ def _read_complete(path: Path) -> tuple[dict[int, SchemaRecord], dict[int, Chann
                                         st.message_end_time, dict(st.channel_message_counts))
 
 
-def _rewrite(path: Path, keep_backup: bool):
+def _rewrite(path: Path, keep_backup: bool) -> tuple[dict[int, SchemaRecord], dict[int, ChannelRecord], McapStats,
+                                                     int, int, Path | None]:
+    """Copy the intact part of ``path`` into a complete file that replaces it.
+
+    Returns schemas, channels, statistics, complete chunks, bytes dropped, backup path."""
     tmp = path.with_name(path.name + ".recovering")
     tmp.unlink(missing_ok=True)
     schemas: dict[int, SchemaRecord] = {}
@@ -160,8 +168,8 @@ def _rewrite(path: Path, keep_backup: bool):
         out = McapWriter(tmp, profile=profile, chunk_interval_s=3600.0)
         chunks, good_end = _salvage(buf, out, schemas, channels)
         stats = out.stats()
-        meta = _file_metadata(path.name, _topics(schemas, channels), {c.topic: c.id for c in channels.values()},
-                              stats)
+        meta = build_metadata(_topics(schemas, channels), {c.topic: c.id for c in channels.values()},
+                              stats, path.name)
         out.add_metadata("rosbag2", {"serialized_metadata": serialized_metadata(meta)})
         stats = out.close()
     except BaseException:
@@ -221,7 +229,7 @@ def _salvage(buf: mmap.mmap, out: McapWriter, schemas: dict[int, SchemaRecord],
     return chunks, good_end
 
 
-def _chunk_records(content: memoryview):
+def _chunk_records(content: memoryview) -> list[tuple[int, memoryview]]:
     """Records of a complete chunk; McapFormatError if it is damaged or ends mid-record."""
     chunk = decode_chunk(content)
     pos = 0
@@ -266,14 +274,8 @@ def _topics(schemas: dict[int, SchemaRecord], channels: dict[int, ChannelRecord]
     return out
 
 
-def _file_metadata(name: str, topics: list[TopicMetadata], channel_ids: dict[str, int],
-                   stats: McapStats) -> BagMetadata:
-    from .writer import build_metadata
-
-    return build_metadata(topics, channel_ids, stats, name)
-
-
-def _metadata(files: list[Path], per_file, custom_data) -> BagMetadata:
+def _metadata(files: list[Path], per_file: list[_Salvaged], custom_data: dict[str, str] | None) -> BagMetadata:
+    """The bag metadata over all storage files."""
     counts: dict[str, int] = {}
     topics: dict[str, TopicMetadata] = {}
     infos = []
