@@ -202,15 +202,15 @@ class FilterState:
     initialized: bool
 
 
-def _vec6(name: str, value: object) -> np.ndarray:
-    """A (6,) float array; the fast path (a float64 ndarray) checks the shape only.
+def _in6(name: str, value: object) -> list[float]:
+    """Six Python floats; the fast path (a (6,) float64 ndarray) checks the shape only.
 
-    Finiteness is checked once per step on the filter's outputs (NaN and inf propagate to them),
-    see :meth:`_AdmittanceFilter._commit`; the slow path validates everything.
+    Finiteness is checked once per step on the filter's outputs, to which NaN and inf propagate
+    (see ``_AdmittanceFilter._finish``); the slow path validates everything.
     """
     if type(value) is np.ndarray and value.shape == (6,) and value.dtype == np.float64:
-        return value
-    return as_vector(name, value, 6)
+        return value.tolist()
+    return as_vector(name, value, 6).tolist()
 
 
 def _dt(dt: object) -> float:
@@ -223,27 +223,42 @@ def _dt(dt: object) -> float:
     return out
 
 
-def _raise_first_non_finite(named: dict[str, np.ndarray | None]) -> None:
+def _raise_first_non_finite(named: dict[str, object]) -> None:
     for name, value in named.items():
-        if value is not None and not np.isfinite(value).all():
+        if value is not None and not np.isfinite(np.asarray(value, dtype=float)).all():
             raise ConfigurationError(name, value, "finite entries (no NaN or inf)")
     raise ConfigurationError("filter state", "non-finite result", "finite inputs and state")
 
 
+def _solve3(S: list[float], b: list[float]) -> tuple[float, float, float]:
+    """x with S x = b for a row-major 3x3 S (Cramer's rule; S is well conditioned here: it is
+    A M_rot + dt D + dt^2 K with M_rot positive definite)."""
+    s0, s1, s2, s3, s4, s5, s6, s7, s8 = S
+    c0, c1, c2 = s4 * s8 - s5 * s7, s5 * s6 - s3 * s8, s3 * s7 - s4 * s6   # cofactors, row 0
+    inv_det = 1.0 / (s0 * c0 + s1 * c1 + s2 * c2)
+    b0, b1, b2 = b
+    return ((b0 * c0 + b1 * (s2 * s7 - s1 * s8) + b2 * (s1 * s5 - s2 * s4)) * inv_det,
+            (b0 * c1 + b1 * (s0 * s8 - s2 * s6) + b2 * (s2 * s3 - s0 * s5)) * inv_det,
+            (b0 * c2 + b1 * (s1 * s6 - s0 * s7) + b2 * (s0 * s4 - s1 * s3)) * inv_det)
+
+
 class _AdmittanceFilter:
-    """Shared state, reset, pass-through and the backward-Euler step."""
+    """Shared state, reset, pass-through and the backward-Euler update (on Python floats)."""
 
     def __init__(self, D: np.ndarray, K: np.ndarray, rigid: np.ndarray, deadzone: np.ndarray,
                  enabled: bool, damping: DampingLaw | None) -> None:
         self._D, self._K, self._delta = D, K, deadzone
+        self._Dl, self._Kl = D.tolist(), K.tolist()
         self._use_dz = bool(np.any(deadzone > 0.0))
-        self._rigid_idx = np.flatnonzero(rigid)
+        self._rigid = rigid.tolist()
+        self._any_rigid = any(self._rigid)
         self._law: DampingLaw = damping if damping is not None else ConstantDamping()
         self._constant_law = type(self._law) is ConstantDamping
         self._enabled = enabled
-        self._last_u = np.zeros(6)
+        self._last_u = [0.0] * 6
         self._dt_cached = -1.0
-        self._dt_diag = self._d_dtk = np.zeros(6)
+        self._dd = [0.0] * 6   # dt D + dt^2 K
+        self._dk = [0.0] * 6   # D + dt K
         self.reset()
 
     # --------------------------------------------------------------------------- state
@@ -259,20 +274,20 @@ class _AdmittanceFilter:
                 desired sample itself (zero error).
             x0_dot, x0_ddot: (6,) its velocity / acceleration (default zero).
         """
-        self._x = None if x0 is None else as_vector("x0", x0, 6)
-        self._xd = np.zeros(6) if x0_dot is None else as_vector("x0_dot", x0_dot, 6)
-        self._xdd = np.zeros(6) if x0_ddot is None else as_vector("x0_ddot", x0_ddot, 6)
-        self._e = np.zeros(6)
-        self._ed = np.zeros(6)
+        self._x = None if x0 is None else as_vector("x0", x0, 6).tolist()
+        self._xd = [0.0] * 6 if x0_dot is None else as_vector("x0_dot", x0_dot, 6).tolist()
+        self._xdd = [0.0] * 6 if x0_ddot is None else as_vector("x0_ddot", x0_ddot, 6).tolist()
+        self._e = [0.0] * 6
+        self._ed = [0.0] * 6
         self._first = True
         self._law.reset()
 
     @property
     def state(self) -> FilterState:
         """A copy of the filter state (x is NaN before the first step if reset without x0)."""
-        x = np.full(6, np.nan) if self._x is None else self._x.copy()
-        return FilterState(x, self._xd.copy(), self._xdd.copy(), self._e.copy(), self._ed.copy(),
-                           initialized=not self._first)
+        x = np.full(6, np.nan) if self._x is None else np.array(self._x)
+        return FilterState(x, np.array(self._xd), np.array(self._xdd), np.array(self._e),
+                           np.array(self._ed), initialized=not self._first)
 
     @property
     def enabled(self) -> bool:
@@ -285,14 +300,14 @@ class _AdmittanceFilter:
         _check_enabled(enabled)
         if enabled != self._enabled:
             self._enabled = enabled
-            self._e = np.zeros(6)
-            self._ed = np.zeros(6)
+            self._e = [0.0] * 6
+            self._ed = [0.0] * 6
             self._law.reset()
 
     @property
     def last_wrench_error(self) -> np.ndarray:
         """u (6,) [N, N m] of the last step: dead-zoned generalized wrench error driving the filter."""
-        return self._last_u.copy()
+        return np.array(self._last_u)
 
     @property
     def damping_law(self) -> DampingLaw:
@@ -300,70 +315,62 @@ class _AdmittanceFilter:
         return self._law
 
     # --------------------------------------------------------------------------- shared step
-    def _begin(self, x_d: np.ndarray, xd_d: np.ndarray, xdd_d: np.ndarray) -> None:
+    def _begin(self, x_d: list[float], xd_d: list[float], xdd_d: list[float]) -> None:
         """On the first step after a reset: initialise the error (wrapped angles, rigid axes 0)."""
         if self._x is None:
-            self._x, self._xd, self._xdd = x_d.copy(), xd_d.copy(), xdd_d.copy()
-            self._e, self._ed = np.zeros(6), np.zeros(6)
+            self._x, self._xd, self._xdd = list(x_d), list(xd_d), list(xdd_d)
+            self._e, self._ed = [0.0] * 6, [0.0] * 6
         else:
-            self._e = pose_difference(x_d, self._x)
-            self._ed = xd_d - self._xd
-            self._e[self._rigid_idx] = 0.0
-            self._ed[self._rigid_idx] = 0.0
+            self._e = pose_difference(np.array(x_d), np.array(self._x)).tolist()
+            self._ed = [a - b for a, b in zip(xd_d, self._xd)]
+            for i in range(6):
+                if self._rigid[i]:
+                    self._e[i] = self._ed[i] = 0.0
         self._first = False
 
-    def _pass_through(self, x_d: np.ndarray, xd_d: np.ndarray, xdd_d: np.ndarray) -> Motion:
+    def _pass_through(self, x_d: list[float], xd_d: list[float], xdd_d: list[float]) -> Motion:
         out = np.array([x_d, xd_d, xdd_d])
-        if not np.isfinite(out).all():
+        if not math.isfinite(float(out.sum())):
             _raise_first_non_finite({"x_d": x_d, "x_d_dot": xd_d, "x_d_ddot": xdd_d})
         out.setflags(write=False)
-        self._x, self._xd, self._xdd = out[0], out[1], out[2]
-        self._e, self._ed = np.zeros(6), np.zeros(6)
-        self._last_u = np.zeros(6)
+        self._x, self._xd, self._xdd = list(x_d), list(xd_d), list(xdd_d)
+        self._e, self._ed = [0.0] * 6, [0.0] * 6
+        self._last_u = [0.0] * 6
         self._first = False  # the reference is defined (= desired): enabling later is bumpless
         return Motion(out[0], out[1], out[2])
 
-    def _integrate(self, x_d: np.ndarray, xd_d: np.ndarray, xdd_d: np.ndarray, u: np.ndarray,
-                   S: np.ndarray, dt: float, named: dict[str, np.ndarray | None]) -> Motion:
-        """Backward-Euler step of ``S e'' + D e' + K e = u + f_law``; S (6, 6) (overwritten) or (6,).
-
-        ``named`` maps argument names to inputs, used only to name a non-finite input.
-        """
-        D, K, e, ed = self._D, self._K, self._e, self._ed
+    def _rhs(self, u: list[float], dt: float, named: dict[str, object]) -> list[float]:
+        """u + f_law - D e'_{k-1} - K (e_{k-1} + dt e'_{k-1}); refreshes the dt-dependent diagonals."""
         if dt != self._dt_cached:
-            self._dt_cached, self._dt_diag, self._d_dtk = dt, dt * D + (dt * dt) * K, D + dt * K
-        rhs = u - self._d_dtk * ed - K * e          # u - D e'_{k-1} - K (e_{k-1} + dt e'_{k-1})
+            self._dt_cached = dt
+            self._dd = [dt * d + dt * dt * k for d, k in zip(self._Dl, self._Kl)]
+            self._dk = [d + dt * k for d, k in zip(self._Dl, self._Kl)]
+        rhs = [ui - dk * ed - k * e for ui, dk, ed, k, e in zip(u, self._dk, self._ed, self._Kl, self._e)]
         if not self._constant_law:
-            if not np.isfinite(u).all():  # keep the law's memory clean
+            if not all(math.isfinite(v) for v in u):  # keep the law's memory clean
                 _raise_first_non_finite(named)
-            rhs += self._law.extra_force(u, D, dt)
-        r = self._rigid_idx
-        if S.ndim == 2:
-            S.ravel()[::7] += self._dt_diag        # S is a fresh C-contiguous 6x6: its diagonal
-            if r.size:
-                S[r, :] = 0.0
-                S[:, r] = 0.0
-                S[r, r] = 1.0
-                rhs[r] = 0.0
-            edd = np.linalg.solve(S, rhs)
-        else:
-            denom = S + self._dt_diag
-            if r.size:
-                denom[r] = 1.0
-                rhs[r] = 0.0
-            edd = rhs / denom
-        ed = ed + dt * edd
-        e = e + dt * ed
-        out = np.empty((3, 6))
-        np.subtract(x_d, e, out=out[0])
-        np.subtract(xd_d, ed, out=out[1])
-        np.subtract(xdd_d, edd, out=out[2])
-        if not np.isfinite(out).all():  # NaN/inf inputs propagate here; the state is untouched
+            extra = self._law.extra_force(np.array(u), self._D, dt).tolist()
+            rhs = [r + f for r, f in zip(rhs, extra)]
+        return rhs
+
+    def _finish(self, x_d: list[float], xd_d: list[float], xdd_d: list[float], edd: list[float],
+                u: list[float], dt: float, named: dict[str, object]) -> Motion:
+        """e'_k = e'_{k-1} + dt e''_k, e_k = e_{k-1} + dt e'_k (backward Euler); x_r = x_d - e."""
+        ed = [a + dt * b for a, b in zip(self._ed, edd)]
+        e = [a + dt * b for a, b in zip(self._e, ed)]
+        x = [a - b for a, b in zip(x_d, e)]
+        xd = [a - b for a, b in zip(xd_d, ed)]
+        xdd = [a - b for a, b in zip(xdd_d, edd)]
+        if not math.isfinite(sum(x) + sum(xd) + sum(xdd)):  # NaN/inf inputs end up here; state untouched
             _raise_first_non_finite(named)
-        out.setflags(write=False)  # the rows are returned and kept as state: never written again
         self._e, self._ed, self._last_u = e, ed, u
-        self._x, self._xd, self._xdd = out[0], out[1], out[2]
+        self._x, self._xd, self._xdd = x, xd, xdd
+        out = np.array([x, xd, xdd])
+        out.setflags(write=False)
         return Motion(out[0], out[1], out[2])
+
+    def _dead_zone(self, w: list[float]) -> list[float]:
+        return dead_zone(np.array(w), self._delta).tolist() if self._use_dz else w
 
 
 class ExternalAdmittance(_AdmittanceFilter):
@@ -379,14 +386,16 @@ class ExternalAdmittance(_AdmittanceFilter):
                  damping: DampingLaw | None = None) -> None:
         self.config = config
         self.object = obj
-        self._A_col = config.A[:, None].copy()
-        self._last_gamma = np.zeros(6)
+        self._Al = config.A.tolist()
+        self._m = obj.mass
+        self._mg = obj.mass * obj.gravity
+        self._last_gamma = [0.0] * 6
         super().__init__(config.D, config.K, config.rigid, config.deadzone, config.enabled, damping)
 
     @property
     def last_gamma_env_hat(self) -> np.ndarray:
         """gamma_env_hat (6,) [N, N m] of the last step, before the dead-zone (generalized)."""
-        return self._last_gamma.copy()
+        return np.array(self._last_gamma)
 
     def step(self, x_d: object, x_d_dot: object, x_d_ddot: object, h_o: object, dt: float,
              h_env_d: object | None = None) -> Motion:
@@ -407,27 +416,47 @@ class ExternalAdmittance(_AdmittanceFilter):
         Raises:
             ShapeError / ConfigurationError: wrong shape, non-finite entry (the state is unchanged).
         """
-        x_d, xd_d, xdd_d = _vec6("x_d", x_d), _vec6("x_d_dot", x_d_dot), _vec6("x_d_ddot", x_d_ddot)
-        h_o = _vec6("h_o", h_o)
+        xl, xdl, xddl = _in6("x_d", x_d), _in6("x_d_dot", x_d_dot), _in6("x_d_ddot", x_d_ddot)
+        h = _in6("h_o", h_o)
         dt = _dt(dt)
-        h_d = None if h_env_d is None else _vec6("h_env_d", h_env_d)
+        hd = None if h_env_d is None else _in6("h_env_d", h_env_d)
         if not self._enabled:
-            return self._pass_through(x_d, xd_d, xdd_d)
+            return self._pass_through(xl, xdl, xddl)
         if self._first:
-            self._begin(x_d, xd_d, xdd_d)
-        M, c, g, Tm = self.object.terms(self._x[3:], self._xd[3:])  # eq 3 at the previous reference
-        TT = Tm.T
-        gamma = h_o.copy()
-        gamma[3:] = TT @ h_o[3:]                                 # gamma_o = T_A^T h_o (eq 3)
-        gamma -= M @ self._xdd + c + g                           # gamma_env_hat (eq 3, x_o = x_or)
+            self._begin(xl, xdl, xddl)
+        # eq 3 on the previous reference (x_o = x_or): M_o, C_o x_dot, T of phi_or
+        M, c, t = self.object.rotational_terms(self._x[3:], self._xd[3:])
+        _, _, cp, sp, cy, sy = t
+        m, a = self._m, self._xdd
+        a3, a4, a5 = a[3], a[4], a[5]
+        gamma = [h[0] - m * a[0], h[1] - m * a[1], h[2] - m * a[2] - self._mg,      # gamma_env_hat =
+                 cy * cp * h[3] + sy * cp * h[4] - sp * h[5] - (M[0] * a3 + M[1] * a4 + M[2] * a5) - c[0],
+                 -sy * h[3] + cy * h[4] - (M[3] * a3 + M[4] * a4 + M[5] * a5) - c[1],  # T_A^T h_o
+                 h[5] - (M[6] * a3 + M[7] * a4 + M[8] * a5) - c[2]]                  # - (M a + c + g)
         self._last_gamma = gamma
-        if h_d is not None:
-            gamma = gamma.copy()
-            gamma[:3] -= h_d[:3]
-            gamma[3:] -= TT @ h_d[3:]
-        u = dead_zone(gamma, self._delta) if self._use_dz else gamma  # eq 19 right-hand side
-        named = {"x_d": x_d, "x_d_dot": xd_d, "x_d_ddot": xdd_d, "h_o": h_o, "h_env_d": h_d}
-        return self._integrate(x_d, xd_d, xdd_d, u, self._A_col * M, dt, named)  # A M_o e'' + ... (eq 19)
+        if hd is not None:  # minus gamma_env_d = T_A^T h_env_d
+            gamma = [gamma[0] - hd[0], gamma[1] - hd[1], gamma[2] - hd[2],
+                     gamma[3] - (cy * cp * hd[3] + sy * cp * hd[4] - sp * hd[5]),
+                     gamma[4] - (-sy * hd[3] + cy * hd[4]), gamma[5] - hd[5]]
+        u = self._dead_zone(gamma)                                                  # eq 19 right-hand side
+        named = {"x_d": x_d, "x_d_dot": x_d_dot, "x_d_ddot": x_d_ddot, "h_o": h_o, "h_env_d": h_env_d}
+        rhs = self._rhs(u, dt, named)
+        A, dd, rigid = self._Al, self._dd, self._rigid
+        # eq 19 with backward Euler: (A M_o + dt D + dt^2 K) e'' = rhs; M_o = blkdiag(m I3, M_rot)
+        edd = [0.0 if rigid[i] else rhs[i] / (A[i] * m + dd[i]) for i in range(3)]
+        S = [A[3] * M[0] + dd[3], A[3] * M[1], A[3] * M[2],
+             A[4] * M[3], A[4] * M[4] + dd[4], A[4] * M[5],
+             A[5] * M[6], A[5] * M[7], A[5] * M[8] + dd[5]]
+        b = rhs[3:]
+        if self._any_rigid:
+            for i in range(3):
+                if rigid[3 + i]:  # e''_i = 0: identity row and column
+                    for k in range(3):
+                        S[3 * i + k] = S[3 * k + i] = 0.0
+                    S[4 * i] = 1.0
+                    b[i] = 0.0
+        edd.extend(_solve3(S, b))
+        return self._finish(xl, xdl, xddl, edd, u, dt, named)
 
 
 class InternalAdmittance(_AdmittanceFilter):
@@ -440,7 +469,7 @@ class InternalAdmittance(_AdmittanceFilter):
 
     def __init__(self, config: InternalAdmittanceConfig, damping: DampingLaw | None = None) -> None:
         self.config = config
-        self._M = config.M
+        self._Ml = config.M.tolist()
         super().__init__(config.D, config.K, config.rigid, config.deadzone, config.enabled, damping)
 
     def step(self, x_d: object, x_d_dot: object, x_d_ddot: object, h_int: object, dt: float,
@@ -460,22 +489,22 @@ class InternalAdmittance(_AdmittanceFilter):
         Raises:
             ShapeError / ConfigurationError: wrong shape, non-finite entry (the state is unchanged).
         """
-        x_d, xd_d, xdd_d = _vec6("x_d", x_d), _vec6("x_d_dot", x_d_dot), _vec6("x_d_ddot", x_d_ddot)
-        h = _vec6("h_int", h_int)
+        xl, xdl, xddl = _in6("x_d", x_d), _in6("x_d_dot", x_d_dot), _in6("x_d_ddot", x_d_ddot)
+        h = _in6("h_int", h_int)
         dt = _dt(dt)
-        h_des = None if h_int_d is None else _vec6("h_int_d", h_int_d)
+        if h_int_d is not None:
+            h = [a - b for a, b in zip(h, _in6("h_int_d", h_int_d))]
         if not self._enabled:
-            return self._pass_through(x_d, xd_d, xdd_d)
+            return self._pass_through(xl, xdl, xddl)
         if self._first:
-            self._begin(x_d, xd_d, xdd_d)
-        if h_des is not None:
-            h = h - h_des
-        w = dead_zone(h, self._delta) if self._use_dz else h.copy()  # dz(h_I - h_I_d) = -dz(-(...))
-        r, p, y = self._x[3:].tolist()
+            self._begin(xl, xdl, xddl)
+        w = self._dead_zone(h)              # dz(h_I - h_I_d) = -dz(-(h_I - h_I_d)): minus the wrench ON the ee
+        _, p, y = self._x[3:]
         cp, sp, cy, sy = math.cos(p), math.sin(p), math.cos(y), math.sin(y)
-        m0, m1, m2 = w[3:].tolist()
-        w[3] = cy * cp * m0 + sy * cp * m1 - sp * m2            # u = T_A^T dz(h_I - h_I_d)
-        w[4] = -sy * m0 + cy * m1                               #   = -T_A^T dz(-h_I ...): eq 20 with
-        w[5] = m2                                               #   the wrench ON the end effector
-        named = {"x_d": x_d, "x_d_dot": xd_d, "x_d_ddot": xdd_d, "h_int": h_int, "h_int_d": h_des}
-        return self._integrate(x_d, xd_d, xdd_d, w, self._M, dt, named)
+        u = [w[0], w[1], w[2],              # u = -T_A^T dz(-h_I): eq 20 driven by the wrench on the ee
+             cy * cp * w[3] + sy * cp * w[4] - sp * w[5], -sy * w[3] + cy * w[4], w[5]]
+        named = {"x_d": x_d, "x_d_dot": x_d_dot, "x_d_ddot": x_d_ddot, "h_int": h_int, "h_int_d": h_int_d}
+        rhs = self._rhs(u, dt, named)
+        M, dd, rigid = self._Ml, self._dd, self._rigid
+        edd = [0.0 if rigid[i] else rhs[i] / (M[i] + dd[i]) for i in range(6)]   # (M_i + dt D + dt^2 K) e''
+        return self._finish(xl, xdl, xddl, edd, u, dt, named)

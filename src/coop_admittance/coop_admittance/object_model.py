@@ -31,11 +31,12 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import NamedTuple
+from typing import NamedTuple, Sequence
 
 import numpy as np
 
 from coop_admittance import euler
+from coop_admittance.euler import Trig, _floats, _trig
 from coop_estimator.errors import ConfigurationError
 from coop_estimator.spatial import rpy_to_matrix, skew
 from coop_estimator.validation import as_positive, as_spd_matrix, as_vector
@@ -154,35 +155,60 @@ class ObjectModel:
     def terms(self, phi: object, phi_dot: object) -> ObjectTerms:
         """M_o(x), C_o(x, x_dot) x_dot and g_o at angles ``phi`` (3,) [rad], rates ``phi_dot`` (3,) [rad/s].
 
-        The position and linear velocity do not enter (CoM frame, uniform gravity). Computed in
-        body axes for speed (the 1 kHz loop): with ``E = R^T T`` (body angular velocity
-        ``omega_b = E phi_dot``; for these angles ``E = [[1, 0, -sp], [0, cr, sr cp], [0, -sr, cr cp]]``),
-        ``T^T I_w T = E^T I_b E`` and, since ``T_dot = R (S(omega_b) E + E_dot)``,
-        ``T^T (I_w T_dot phi_dot + omega x I_w omega) = E^T (I_b E_dot phi_dot + omega_b x I_b omega_b)``.
+        The position and linear velocity do not enter (CoM frame, uniform gravity).
         """
-        r, p, y = euler._floats("phi", phi, 3)
-        rd, pd, yd = euler._floats("phi_dot", phi_dot, 3)
-        cr, sr, cp, sp, cy, sy = math.cos(r), math.sin(r), math.cos(p), math.sin(p), math.cos(y), math.sin(y)
-        E = np.array([[1.0, 0.0, -sp], [0.0, cr, sr * cp], [0.0, -sr, cr * cp]])
-        # omega_b = E phi_dot and E_dot phi_dot, as scalars
-        w0, w1, w2 = rd - sp * yd, cr * pd + sr * cp * yd, -sr * pd + cr * cp * yd
-        a0 = -cp * pd * yd
-        a1 = -sr * rd * pd + (cr * cp * rd - sr * sp * pd) * yd
-        a2 = -cr * rd * pd - (sr * cp * rd + cr * sp * pd) * yd
-        (i00, i01, i02), (i10, i11, i12), (i20, i21, i22) = self._ib
-        l0, l1, l2 = i00 * w0 + i01 * w1 + i02 * w2, i10 * w0 + i11 * w1 + i12 * w2, i20 * w0 + i21 * w1 + i22 * w2
-        b = np.array([i00 * a0 + i01 * a1 + i02 * a2 + w1 * l2 - w2 * l1,    # I_b E_dot phi_dot
-                      i10 * a0 + i11 * a1 + i12 * a2 + w2 * l0 - w0 * l2,    # + omega_b x I_b omega_b
-                      i20 * a0 + i21 * a1 + i22 * a2 + w0 * l1 - w1 * l0])
+        M9, c3, t = self.rotational_terms(_floats("phi", phi, 3), _floats("phi_dot", phi_dot, 3))
+        _, _, cp, sp, cy, sy = t
         M = np.zeros((6, 6))
         M[0, 0] = M[1, 1] = M[2, 2] = self.mass
-        M[3:, 3:] = E.T @ (self.inertia_body @ E)         # T^T I_w T
+        M[3:, 3:] = np.reshape(M9, (3, 3))
         c = np.zeros(6)
-        c[3:] = E.T @ b                                   # T^T (I_w T_dot phi_dot + omega x I_w omega)
+        c[3:] = c3
         g = np.zeros(6)
         g[2] = self.mass * self.gravity
         Tm = np.array([[cy * cp, -sy, 0.0], [sy * cp, cy, 0.0], [-sp, 0.0, 1.0]])
         return ObjectTerms(M, c, g, Tm)
+
+    def rotational_terms(self, phi: Sequence[float], phi_dot: Sequence[float]) -> tuple[tuple[float, ...],
+                                                                                       tuple[float, ...],
+                                                                                       Trig]:
+        """The rotational block of eq 3 on Python floats (the filter's per-cycle path; no validation).
+
+        Computed in body axes: with ``E = R^T T`` (body angular velocity ``omega_b = E phi_dot``;
+        for these angles ``E = [[1, 0, -sp], [0, cr, sr cp], [0, -sr, cr cp]]``),
+        ``T^T I_w T = E^T I_b E`` and, since ``T_dot = R (S(omega_b) E + E_dot)``,
+        ``T^T (I_w T_dot phi_dot + omega x I_w omega) = E^T (I_b E_dot phi_dot + omega_b x I_b omega_b)``.
+
+        Args:
+            phi: 3 angles [rad]; phi_dot: 3 rates [rad/s].
+
+        Returns:
+            (T^T I_w T as a row-major 9-tuple [kg m^2], the rotational part of C_o x_dot (3-tuple)
+            [N m], the trig tuple (cr, sr, cp, sp, cy, sy) of phi).
+        """
+        rd, pd, yd = phi_dot
+        t = _trig(phi[0], phi[1], phi[2])
+        cr, sr, cp, sp, _, _ = t
+        e02, e11, e12, e21, e22 = -sp, cr, sr * cp, -sr, cr * cp   # E = [[1,0,e02],[0,e11,e12],[0,e21,e22]]
+        w0, w1, w2 = rd + e02 * yd, e11 * pd + e12 * yd, e21 * pd + e22 * yd   # omega_b = E phi_dot
+        a0 = -cp * pd * yd                                                       # E_dot phi_dot
+        a1 = -sr * rd * pd + (cr * cp * rd - sr * sp * pd) * yd
+        a2 = -cr * rd * pd - (sr * cp * rd + cr * sp * pd) * yd
+        (i00, i01, i02), (i10, i11, i12), (i20, i21, i22) = self._ib
+        l0, l1, l2 = i00 * w0 + i01 * w1 + i02 * w2, i10 * w0 + i11 * w1 + i12 * w2, i20 * w0 + i21 * w1 + i22 * w2
+        b0 = i00 * a0 + i01 * a1 + i02 * a2 + w1 * l2 - w2 * l1   # I_b E_dot phi_dot + omega_b x I_b omega_b
+        b1 = i10 * a0 + i11 * a1 + i12 * a2 + w2 * l0 - w0 * l2
+        b2 = i20 * a0 + i21 * a1 + i22 * a2 + w0 * l1 - w1 * l0
+        # I E columns, then E^T (I E)
+        q0 = (i00, i10, i20)
+        q1 = (i01 * e11 + i02 * e21, i11 * e11 + i12 * e21, i21 * e11 + i22 * e21)
+        q2 = (i00 * e02 + i01 * e12 + i02 * e22, i10 * e02 + i11 * e12 + i12 * e22, i20 * e02 + i21 * e12 + i22 * e22)
+        cols = (q0, q1, q2)
+        E_cols = ((1.0, 0.0, 0.0), (0.0, e11, e21), (e02, e12, e22))   # columns of E = rows of E^T
+        M9 = tuple(E_cols[a][0] * cols[b][0] + E_cols[a][1] * cols[b][1] + E_cols[a][2] * cols[b][2]
+                   for a in range(3) for b in range(3))
+        c3 = (b0, e11 * b1 + e21 * b2, e02 * b0 + e12 * b1 + e22 * b2)   # E^T b
+        return M9, c3, t
 
     def inverse_dynamics(self, x: object, x_dot: object, x_ddot: object) -> np.ndarray:
         """M_o x_ddot + C_o x_dot + g_o (6,) [N, N m]: the generalized force gamma_o - gamma_env (eq 3)."""

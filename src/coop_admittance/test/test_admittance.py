@@ -342,3 +342,21 @@ def test_external_and_internal_stable_for_60_s(dt: float, jitter: float) -> None
     assert np.isfinite(peak) and peak < 0.1
     assert np.all(np.isfinite(ee.x))
     assert Env.y - wall < 0.02  # the wall is touched but the reference does not run through it
+
+
+def test_estimated_environment_wrench_is_exact_in_the_delayed_loop() -> None:
+    """With the plant responding to the previous reference, gamma_env_hat equals gamma_env."""
+    gamma_env = np.array([1.5, -0.7, 0.3, 0.02, -0.01, 0.04])
+    f = ExternalAdmittance(ExternalAdmittanceConfig.seed001(), BOARD)
+    x_d, xd_d, xdd_d = _wavy(1e-3)
+    f.reset(x_d, xd_d, xdd_d)
+    prev = Motion(x_d, xd_d, xdd_d)
+    h_env_d = np.array([0.5, 0.0, 0.0, 0.0, 0.0, 0.01])
+    for k in range(2, 500):
+        h_o = _plant_wrench(BOARD, prev, gamma_env)
+        phi_prev = prev.x[3:]  # T_A is evaluated on the previous reference
+        prev = f.step(*_wavy(k * 1e-3), h_o, 1e-3, h_env_d=h_env_d if k > 250 else None)
+        np.testing.assert_allclose(f.last_gamma_env_hat, gamma_env, atol=1e-12)
+    # the desired wrench only shifts the filter input: u = gamma_env_hat - T_A^T h_env_d
+    expected_u = gamma_env - np.concatenate([h_env_d[:3], T(phi_prev).T @ h_env_d[3:]])
+    np.testing.assert_allclose(f.last_wrench_error, expected_u, atol=1e-12)
