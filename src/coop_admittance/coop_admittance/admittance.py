@@ -45,7 +45,8 @@ Integration. Backward (implicit) Euler on the linear terms: with
 
     (Minert + dt D + dt^2 K) e''_k = u + f_law - D e'_{k-1} - K (e_{k-1} + dt e'_{k-1}),
 
-one 6x6 solve per step (external; diagonal for the internal filter). First order in dt,
+one linear solve per step (``M_o`` is block diagonal: three divisions and a 3x3 solve for the
+external filter, six divisions for the internal one). First order in dt,
 L-stable: unconditionally stable for SPD ``Minert`` and ``D, K >= 0``, at 1 kHz, at 5 ms and
 under jitter (dt may change every step). The nonlinear terms ``M_o``, ``C_o``, ``T_A`` are
 evaluated at the previous reference (explicit). Angle errors are wrapped at (re)initialisation.

@@ -14,7 +14,7 @@ import pytest
 
 from coop_admittance.admittance import (ExternalAdmittance, ExternalAdmittanceConfig, InternalAdmittance,
                                         InternalAdmittanceConfig, SEED001_A, SEED001_D_O, SEED001_K_O)
-from coop_admittance.euler import T, Motion
+from coop_admittance.euler import T, T_inv, Motion
 from coop_admittance.object_model import ObjectModel
 from coop_estimator.errors import ConfigurationError, ShapeError
 
@@ -27,7 +27,7 @@ def _plant_wrench(obj: ObjectModel, prev: Motion, gamma_env: np.ndarray) -> np.n
     """h_o (world, about the CoM) that makes the object follow ``prev`` against gamma_env (eq 3)."""
     gamma = obj.inverse_dynamics(*prev) + gamma_env
     h = gamma.copy()
-    h[3:] = np.linalg.solve(T(prev.x[3:]).T, gamma[3:])
+    h[3:] = T_inv(prev.x[3:]).T @ gamma[3:]  # h = T_A^-T gamma
     return h
 
 
@@ -338,7 +338,7 @@ def test_external_and_internal_stable_for_60_s(dt: float, jitter: float) -> None
         prev = ext.step(x_d, xd_d, xdd_d, h_o, dts[k])
         Env.y = prev.x[1]
         ee = inn.step(prev.x, prev.x_dot, prev.x_ddot, -0.2 * h_o, dts[k])
-        peak = max(peak, np.abs(ext.state.e).max(), np.abs(inn.state.e).max())
+        peak = max(peak, np.abs(x_d - prev.x).max(), np.abs(prev.x - ee.x).max())
     assert np.isfinite(peak) and peak < 0.1
     assert np.all(np.isfinite(ee.x))
     assert Env.y - wall < 0.02  # the wall is touched but the reference does not run through it

@@ -8,7 +8,7 @@ import pytest
 from coop_admittance.clik import Clik, ClikConfig, rotation_error
 from coop_estimator.errors import ConfigurationError, ShapeError
 from coop_estimator.robot_model import RobotModel
-from coop_estimator.spatial import rot_x, rot_y, rot_z, rpy_to_matrix, pose_vector
+from coop_estimator.spatial import pose_vector, rot_z, rpy_to_matrix
 
 Q_PANDA = np.array([0.0, -0.5, 0.0, -2.0, 0.0, 1.8, 0.8])
 Q_UR10 = np.array([0.3, -1.2, 1.5, -1.9, -1.5, 0.4])
