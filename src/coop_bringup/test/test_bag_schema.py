@@ -114,3 +114,47 @@ def test_unknown_types_raise_configuration_error_naming_them(bad):
     with pytest.raises(ConfigurationError) as info:
         message_definition(bad)
     assert str(bad) in str(info.value)
+
+
+IDL_THING = """\
+#include "std_msgs/msg/Header.idl"
+
+module fake_idl_msgs {
+  module msg {
+    struct Thing {
+      std_msgs::msg::Header header;
+      double value;
+    };
+  };
+};
+"""
+
+
+def test_idl_only_type_falls_back_to_ros2idl(tmp_path, monkeypatch):
+    """A type without a .msg file gets rosbag2's ros2idl form: every block behind 'IDL: pkg/msg/Type'."""
+    from rosbags.typesys import get_types_from_idl
+
+    prefix = tmp_path / "prefix"
+    (prefix / "share" / "ament_index" / "resource_index" / "packages").mkdir(parents=True)
+    (prefix / "share" / "ament_index" / "resource_index" / "packages" / "fake_idl_msgs").write_text("")
+    (prefix / "share" / "fake_idl_msgs" / "msg").mkdir(parents=True)
+    (prefix / "share" / "fake_idl_msgs" / "msg" / "Thing.idl").write_text(IDL_THING)
+    import os
+
+    monkeypatch.setenv("AMENT_PREFIX_PATH", f"{prefix}{os.pathsep}{os.environ['AMENT_PREFIX_PATH']}")
+    d = message_definition("fake_idl_msgs/msg/Thing")
+
+    def idl(name):
+        pkg, ns, typ = name.split("/")
+        return (Path(get_package_share_directory(pkg)) / ns / f"{typ}.idl").read_text()
+
+    sep = "=" * 80 + "\n"
+    assert d.encoding == "ros2idl"
+    assert d.text == (sep + "IDL: fake_idl_msgs/msg/Thing\n" + IDL_THING
+                      + "\n" + sep + "IDL: std_msgs/msg/Header\n" + idl("std_msgs/msg/Header")
+                      + "\n" + sep + "IDL: builtin_interfaces/msg/Time\n" + idl("builtin_interfaces/msg/Time"))
+    assert header_stamp_offset(d) is None  # only worked out for ros2msg
+    types = {}
+    for name, text in split_definition(d.text):  # rosbags' IDL grammar has no preprocessor lines
+        types.update(get_types_from_idl("\n".join(x for x in text.splitlines() if not x.startswith("#include"))))
+    assert {"fake_idl_msgs/msg/Thing", "std_msgs/msg/Header", "builtin_interfaces/msg/Time"} <= set(types)

@@ -4,6 +4,7 @@ metadata.yaml as rosbag2 Jazzy writes it."""
 from __future__ import annotations
 
 import dataclasses
+import operator
 import types
 from pathlib import Path
 
@@ -297,3 +298,69 @@ def test_writer_rejects_bad_use(tmp_path):
             bag.write("/unknown", b"", T0)
         with pytest.raises(ConfigurationError, match="topic.name"):
             bag.add_topic("relative", "std_msgs/msg/String")
+
+
+def test_columns_reads_several_topics_in_one_pass_through_the_indexes(bag):
+    path, sent = bag
+    request = {"/robot_0/wrench_bank": ["seq", "header.stamp"], "/clock": ["clock"]}
+    lo, hi = T0 + 5 * 1_000_000, T0 + 25 * 1_000_000
+    with BagReader(path) as reader:
+        cols = reader.columns(request, start_ns=lo, end_ns=hi)
+    for topic, fields in request.items():
+        want = [(m, log) for t, m, log, _, _ in sent if t == topic and lo <= log < hi]
+        np.testing.assert_array_equal(cols[topic]["log_time"], [log for _, log in want])
+        np.testing.assert_array_equal(cols[topic]["publish_time"], [log - 7 for _, log in want])
+        for f in fields:
+            expect = [to_plain(operator.attrgetter(f)(m)) for m, _ in want]
+            if isinstance(expect[0], dict):  # builtin_interfaces/Time -> int ns
+                expect = [e["sec"] * 10**9 + e["nanosec"] for e in expect]
+            np.testing.assert_array_equal(cols[topic][f], expect)
+
+
+def _typestore_for(types: list[str]):
+    store = get_typestore(Stores.EMPTY)
+    for typ in types:
+        for name, text in split_definition(message_definition(typ).text):
+            store.register(get_types_from_msg(text, normalize_type_name(name) if name else typ))
+    return store
+
+
+def test_bag_written_by_rosbags_reads_back(tmp_path):
+    """Interoperability the other way: a bag rosbags writes (version 9, MCAP) opens in BagReader."""
+    from rosbags.rosbag2 import StoragePlugin, Writer
+
+    rng = np.random.default_rng(3)
+    typ = "coop_msgs/msg/WrenchBank"
+    store = _typestore_for([typ])
+    msgs = [fill_random(import_type(typ)(), rng) for _ in range(20)]
+    with Writer(tmp_path / "rb", version=9, storage_plugin=StoragePlugin.MCAP) as w:
+        conn = w.add_connection("/wb", typ, typestore=store)
+        for i, m in enumerate(msgs):
+            w.write(conn, T0 + i, serialize_message(m))
+    with BagReader(tmp_path / "rb") as reader:
+        assert reader.metadata.message_count == 20
+        got = list(reader.messages())
+        assert [log for _, _, log in got] == [T0 + i for i in range(20)]
+        assert [to_plain(m) for _, m, _ in got] == [to_plain(m) for m in msgs]
+        np.testing.assert_array_equal(reader.arrays("/wb", ["seq"])["seq"], [m.seq for m in msgs])
+
+
+def test_unindexed_mcap_file_is_read_linearly(tmp_path):
+    """An MCAP file without chunks (no message indexes) takes the linear path of columns()."""
+    from mcap.writer import Writer as McapLibWriter
+
+    typ = "std_msgs/msg/String"
+    cls = import_type(typ)
+    path = tmp_path / "plain.mcap"
+    with open(path, "wb") as f:
+        w = McapLibWriter(f, use_chunking=False)
+        w.start(profile="ros2", library="test")
+        sid = w.register_schema(typ, "ros2msg", message_definition(typ).text.encode())
+        cid = w.register_channel("/s", "cdr", sid, {"offered_qos_profiles": "", "topic_type_hash": ""})
+        for i in (2, 0, 1):  # out of log-time order on purpose
+            w.add_message(cid, log_time=T0 + i, data=serialize_message(cls(data=f"m{i}")), publish_time=T0 + i)
+        w.finish()
+    with BagReader(path) as reader:
+        a = reader.arrays("/s", ["data"])
+        assert list(a["data"]) == ["m0", "m1", "m2"]
+        np.testing.assert_array_equal(a["log_time"], [T0, T0 + 1, T0 + 2])

@@ -6,8 +6,10 @@ with the installed rclpy message classes (``rclpy.serialization``, C speed). A t
 installed falls back to ``mcap_ros2``'s decoder driven by the bag's own schema (objects with the
 same field names, not rclpy classes).
 
-``arrays(topic, fields)`` is the path the metrics use: one pass, ``operator.attrgetter`` per
-field, and known geometry / time types flattened to numbers::
+``arrays(topic, fields)`` / ``columns({topic: fields})`` are the paths the metrics use: the MCAP
+message indexes locate the wanted messages (:mod:`.index_scan`; only chunks that hold the topic
+are decompressed), each is deserialized once, fields are taken with ``operator.attrgetter``, and
+known geometry / time types are flattened to numbers::
 
     builtin_interfaces/Time, Duration   -> int64 ns
     geometry_msgs/Vector3, Point        -> (3,) [x, y, z]
@@ -24,7 +26,7 @@ import operator
 from array import array
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Callable, Iterable, Iterator, Sequence
+from typing import Any, Callable, Iterable, Iterator, Mapping, Sequence
 
 import numpy as np
 
@@ -220,29 +222,60 @@ class BagReader:
                end_ns: int | None = None) -> dict[str, np.ndarray]:
         """Columns of ``topic``: ``log_time`` and ``publish_time`` (int64 ns, (N,)) and one array per
         dotted field path (e.g. ``header.stamp``, ``wrenches``, ``object_pose``), converted as in
-        the module docstring; other values give object arrays.
+        the module docstring; other values give object arrays. Rows are in log-time order.
 
         Raises:
             ConfigurationError: unknown topic, or a field the message type does not have.
         """
-        self.check_topics([topic])
-        getters = {f: _getter(f) for f in fields}
-        decode = self.deserializer(topic)
-        log, pub = [], []
-        columns: dict[str, list[Any]] = {f: [] for f in fields}
-        for raw in self.raw_messages([topic], start_ns, end_ns):
-            msg = decode(raw.data)
-            log.append(raw.log_time_ns)
-            pub.append(raw.publish_time_ns)
-            for f, get in getters.items():
+        return self.columns({topic: fields}, start_ns, end_ns)[topic]
+
+    def columns(self, request: Mapping[str, Sequence[str]], start_ns: int | None = None,
+                end_ns: int | None = None) -> dict[str, dict[str, np.ndarray]]:
+        """:meth:`arrays` of several topics in one pass over the file: ``{topic: {field: array}}``.
+
+        Uses the MCAP message indexes (:mod:`.index_scan`) so only chunks holding a requested
+        topic are decompressed and only its messages are deserialized; files without message
+        indexes are read linearly.
+        """
+        topics = self.check_topics(request)
+        getters = {t: [(f, _getter(f)) for f in request[t]] for t in topics}
+        decoders = {t: self.deserializer(t) for t in topics}
+        rows: dict[str, list[tuple[int, int, Any]]] = {t: [] for t in topics}
+        for topic, log_time, pub_time, data in self._select(topics, start_ns, end_ns):
+            rows[topic].append((log_time, pub_time, decoders[topic](data)))
+        out: dict[str, dict[str, np.ndarray]] = {}
+        for t in topics:
+            msgs = rows[t]
+            log = np.fromiter((r[0] for r in msgs), dtype=np.int64, count=len(msgs))
+            order = np.argsort(log, kind="stable")
+            if not (order == np.arange(len(order))).all():
+                msgs = [msgs[i] for i in order]
+                log = log[order]
+            cols = {"log_time": log, "publish_time": np.fromiter((r[1] for r in msgs), dtype=np.int64, count=len(msgs))}
+            for f, get in getters[t]:
                 try:
-                    columns[f].append(_plain(get(msg)))
+                    values = [get(r[2]) for r in msgs]
                 except AttributeError as exc:
-                    raise ConfigurationError("field", f, f"a field path of {self.topics[topic].type}: {exc}") from None
-        out = {"log_time": np.asarray(log, dtype=np.int64), "publish_time": np.asarray(pub, dtype=np.int64)}
-        for f, values in columns.items():
-            out[f] = _stack(values)
+                    raise ConfigurationError("field", f, f"a field path of {self.topics[t].type}: {exc}") from None
+                cols[f] = _stack([_plain(v) for v in values])
+            out[t] = cols
         return out
+
+    def _select(self, topics: list[str], start_ns: int | None, end_ns: int | None
+                ) -> Iterator[tuple[str, int, int, bytes]]:
+        from .index_scan import has_message_indexes, iter_channel_messages
+
+        for path, reader, summary in zip(self._paths, self._readers, self._summaries):
+            ids = {cid: ch.topic for cid, ch in summary.channels.items() if ch.topic in topics}
+            if not ids:
+                continue
+            if has_message_indexes(summary):
+                for cid, log_time, pub_time, data in iter_channel_messages(path, summary, ids, start_ns, end_ns):
+                    yield ids[cid], log_time, pub_time, data
+            else:
+                for _schema, channel, message in reader.iter_messages(
+                        topics=list(set(ids.values())), start_time=start_ns, end_time=end_ns, log_time_order=True):
+                    yield channel.topic, message.log_time, message.publish_time, message.data
 
     # ------------------------------------------------------------------ closing
 
