@@ -181,7 +181,7 @@ class Clik:
             :class:`ClikCommand` (never NaN, never beyond the limits).
         """
         n = self.n
-        dt = as_positive("dt", dt)
+        dt = _dt(dt)
         q = _array("q", q, (n,))
         T = _array("T_base_ee", T_base_ee, (4, 4))
         J = _array("J", J, (6, n))
@@ -204,14 +204,17 @@ class Clik:
         s_min = float(s[-1])
         eps = self.config.eps
         lam2 = 0.0 if s_min >= eps else self.config.damping_max ** 2 * (1.0 - (s_min / eps) ** 2)
-        q_dot = Vt.T @ ((s / (s * s + lam2)) * (U.T @ v_task))
+        y = (s / (s * s + lam2)) * (U.T @ v_task)  # DLS: q_dot = V diag(s / (s^2 + l^2)) U^T v
         if self._redundant:
-            z = self._null_w * (self._q_mid - q)   # Liegeois: gradient of the joint-range cost
-            q_dot += z - Vt.T @ (Vt @ z)           # (I - V_6 V_6^T) z: exact projector onto ker J
-        if not math.isfinite(float(q_dot.sum() + q.sum())):  # NaN/inf in any input ends up here
+            z = self._null_w * (self._q_mid - q)    # Liegeois: gradient of the joint-range cost
+            q_dot = Vt.T @ (y - Vt @ z) + z         # + (I - V_6 V_6^T) z: exact projector onto ker J
+        else:
+            q_dot = Vt.T @ y
+        qd_l, q_l = q_dot.tolist(), q.tolist()
+        if not math.isfinite(sum(qd_l) + sum(q_l)):  # NaN/inf in any input ends up here
             bad = next((name for name, arr in named if not np.isfinite(arr).all()), "DLS solution")
             return self.brake(dt, reason=f"non-finite {bad}")
-        v, scale, limited = self._apply_limits(q_dot.tolist(), q.tolist(), dt)
+        v, scale, limited = self._apply_limits(qd_l, q_l, dt)
         status = "limited" if limited else "ok"
         err.setflags(write=False)
         return ClikCommand(v, err, s_min, lam2, scale, status)
@@ -223,7 +226,7 @@ class Clik:
 
     def brake(self, dt: float, reason: str = "requested") -> ClikCommand:
         """The limited command toward zero velocity (use it whenever no valid step is possible)."""
-        dt = as_positive("dt", dt)
+        dt = _dt(dt)
         v, scale, _ = self._apply_limits([0.0] * self.n, None, dt)
         zeros = np.zeros(6)
         zeros.setflags(write=False)
@@ -296,6 +299,14 @@ class Clik:
         out = np.array(v_new)
         out.setflags(write=False)
         return out, scale, limited or scale < 1.0
+
+
+def _dt(dt: object) -> float:
+    """A finite step > 0 [s] (a bad dt is a caller bug: it raises, it does not brake)."""
+    out = dt if type(dt) is float else as_positive("dt", dt)
+    if not (out > 0.0 and math.isfinite(out)):
+        raise ConfigurationError("dt", dt, "a finite number > 0 [s]")
+    return out
 
 
 def _array(name: str, value: object, shape: tuple[int, ...] | None) -> np.ndarray:
