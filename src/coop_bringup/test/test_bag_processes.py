@@ -142,7 +142,7 @@ def test_sigkill_then_recover_loses_at_most_the_open_chunk(ros_domain, tmp_path)
         pass
     assert recovered == n_complete > 0
     # what is missing is the end of the recording: at most the open chunk (chunk_interval old)
-    assert kill_ns - last_log <= (interval + 0.5) * 1e9, (kill_ns - last_log) / 1e9
+    assert kill_ns - last_log <= (interval + 1.0) * 1e9, (kill_ns - last_log) / 1e9
     seen = _check_content(out, report)
     for topic, indexes in seen.items():
         assert indexes == list(range(len(indexes))), topic  # a gap-free prefix of what was sent

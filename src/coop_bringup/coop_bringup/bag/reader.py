@@ -26,6 +26,7 @@ import operator
 from array import array
 from dataclasses import dataclass
 from pathlib import Path
+from types import SimpleNamespace
 from typing import Any, Callable, Iterable, Iterator, Mapping, Sequence
 
 import numpy as np
@@ -312,8 +313,9 @@ def _plain(value: Any) -> Any:
     """Numbers for the known message types (module docstring), arrays for numeric sequences."""
     if hasattr(value, "get_fields_and_field_types"):  # rclpy message
         key: tuple[str, ...] | None = tuple(value.get_fields_and_field_types())
-    elif hasattr(value, "__dict__") and not isinstance(value, type):  # mcap_ros2 fallback objects
-        key = tuple(k for k in vars(value) if not k.startswith("_"))
+    elif isinstance(value, SimpleNamespace):  # mcap_ros2 fallback objects list their fields in __slots__
+        names = getattr(type(value), "__slots__", ()) or tuple(vars(value))
+        key = tuple(k for k in names if not k.startswith("_"))
     else:
         key = None
     if key is not None:
