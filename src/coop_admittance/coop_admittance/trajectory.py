@@ -25,6 +25,7 @@ Calling a trajectory with a float returns (6,) arrays; with an (n,) array of tim
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -108,6 +109,10 @@ class ArcTrajectory:
         object.__setattr__(self, "start", start)
         object.__setattr__(self, "axis", axis)
         object.__setattr__(self, "centre_direction", u)
+        d0 = -self.radius * u                              # from the centre to the start point
+        object.__setattr__(self, "_c", tuple((start[:3] + self.radius * u).tolist()))
+        object.__setattr__(self, "_d0", tuple(d0.tolist()))
+        object.__setattr__(self, "_b", tuple(np.cross(axis, d0).tolist()))
 
     @property
     def centre(self) -> np.ndarray:
@@ -121,6 +126,8 @@ class ArcTrajectory:
 
     def __call__(self, t: float | np.ndarray) -> Motion:
         """(x, x_dot, x_ddot) at time(s) t [s] (0 = start of the first hold), world Euler."""
+        if type(t) is float or isinstance(t, (int, np.floating)):
+            return self._at(float(t))
         tt = np.asarray(t, dtype=float)
         if not np.all(np.isfinite(tt)):
             raise ConfigurationError("t", t, "finite time(s) [s]")
@@ -148,6 +155,41 @@ class ArcTrajectory:
         if scalar:
             return Motion(x[0], xd[0], xdd[0])
         return Motion(x, xd, xdd)
+
+    def _at(self, t: float) -> Motion:
+        """The same formulas for one time on Python floats (the per-cycle path, ~6 us)."""
+        if not math.isfinite(t):
+            raise ConfigurationError("t", t, "finite time(s) [s]")
+        tau = min(1.0, max(0.0, (t - self.t_hold_start) / self.duration))
+        s, ds, dds = _time_law_scalar(tau, self.profile)
+        ds /= self.duration
+        dds /= self.duration * self.duration
+        a, ad, add = self.sweep * s, self.sweep * ds, self.sweep * dds
+        ca, sa = math.cos(a), math.sin(a)
+        (c0, c1, c2), (d0, d1, d2), (b0, b1, b2) = self._c, self._d0, self._b
+        t0, t1, t2 = -sa * d0 + ca * b0, -sa * d1 + ca * b1, -sa * d2 + ca * b2   # d p / d alpha
+        n0, n1, n2 = -ca * d0 - sa * b0, -ca * d1 - sa * b1, -ca * d2 - sa * b2   # d2 p / d alpha2
+        r, p, y = self.start[3:].tolist()
+        ad2 = ad * ad
+        out = np.array([
+            (c0 + ca * d0 + sa * b0, c1 + ca * d1 + sa * b1, c2 + ca * d2 + sa * b2, r, p, y + self.rotation * s),
+            (ad * t0, ad * t1, ad * t2, 0.0, 0.0, self.rotation * ds),
+            (add * t0 + ad2 * n0, add * t1 + ad2 * n1, add * t2 + ad2 * n2, 0.0, 0.0, self.rotation * dds),
+        ])
+        return Motion(out[0], out[1], out[2])
+
+
+def _time_law_scalar(tau: float, profile: str) -> tuple[float, float, float]:
+    """:func:`time_law` for one tau already in [0, 1]."""
+    t = tau
+    if profile == "septic":
+        t2 = t * t
+        return (t2 * t2 * (35.0 + t * (-84.0 + t * (70.0 - 20.0 * t))),
+                t2 * t * (140.0 + t * (-420.0 + t * (420.0 - 140.0 * t))),
+                t2 * (420.0 + t * (-1680.0 + t * (2100.0 - 840.0 * t))))
+    return (t * t * t * (10.0 + t * (-15.0 + 6.0 * t)),
+            t * t * (30.0 + t * (-60.0 + 30.0 * t)),
+            t * (60.0 + t * (-180.0 + 120.0 * t)))
 
 
 @dataclass(frozen=True)
