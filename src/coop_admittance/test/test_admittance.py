@@ -14,7 +14,7 @@ import pytest
 
 from coop_admittance.admittance import (ExternalAdmittance, ExternalAdmittanceConfig, InternalAdmittance,
                                         InternalAdmittanceConfig, SEED001_A, SEED001_D_O, SEED001_K_O)
-from coop_admittance.euler import T, T_inv, Motion
+from coop_admittance.euler import T, T_A, T_inv, Motion
 from coop_admittance.object_model import ObjectModel
 from coop_estimator.errors import ConfigurationError, ShapeError
 
@@ -360,3 +360,20 @@ def test_estimated_environment_wrench_is_exact_in_the_delayed_loop() -> None:
     # the desired wrench only shifts the filter input: u = gamma_env_hat - T_A^T h_env_d
     expected_u = gamma_env - np.concatenate([h_env_d[:3], T(phi_prev).T @ h_env_d[3:]])
     np.testing.assert_allclose(f.last_wrench_error, expected_u, atol=1e-12)
+
+
+def test_A_equal_identity_with_a_prescribed_wrench_settles() -> None:
+    """Open loop (h_o does not contain the object's inertial reaction) at A = I, paper's D and K:
+    the lagged x_r'' term is a stable one-step recursion here (module docstring), and the
+    reference settles at K_o e = gamma_o - g_o."""
+    cfg = ExternalAdmittanceConfig(A=np.ones(6), D=SEED001_D_O, K=SEED001_K_O)
+    f = ExternalAdmittance(cfg, BOARD)
+    f.reset(X0)
+    h_o = BOARD.inverse_dynamics(X0, Z6, Z6) + np.array([1.0, -2.0, 0.5, 0.05, 0.02, -0.03])  # T_A = I at X0
+    for _ in range(int(60.0 / 5e-3)):
+        out = f.step(X0, Z6, Z6, h_o, 5e-3)
+    e_ss = np.zeros(6)
+    for _ in range(50):  # K e = T_A(phi_d - e)^T h_o - g_o at rest: fixed point (T_A moves with the reference)
+        e_ss = (T_A(X0[3:] - e_ss[3:]).T @ h_o - BOARD.gravity_vector()) / np.array(SEED001_K_O)
+    slow = float(np.min(np.array(SEED001_K_O) / np.array(SEED001_D_O)))
+    np.testing.assert_allclose(X0 - out.x, e_ss, rtol=float(2 * np.exp(-slow * 60.0)), atol=1e-9)
