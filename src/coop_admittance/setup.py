@@ -18,7 +18,7 @@ setup(
     license='BSD-3-Clause',
     entry_points={
         'console_scripts': [
-
+            'robot_node = coop_admittance.robot_node:main',
         ],
     },
 )

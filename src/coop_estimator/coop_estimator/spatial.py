@@ -133,3 +133,22 @@ def pose_matrix(x: object, name: str = "x") -> np.ndarray:
     """T from a pose vector x = [p; phi] (6,) [m, rad]."""
     x = as_array(name, x, (6,))
     return make_transform(rpy_to_matrix(x[3:]), x[:3])
+
+
+def quaternion_from_rpy(phi: np.ndarray) -> np.ndarray:
+    """Unit quaternion [x, y, z, w] (ROS order) of R(phi) = Rz(yaw) Ry(pitch) Rx(roll)."""
+    hr, hp, hy = 0.5 * phi[0], 0.5 * phi[1], 0.5 * phi[2]
+    cr, sr, cp, sp, cy, sy = np.cos(hr), np.sin(hr), np.cos(hp), np.sin(hp), np.cos(hy), np.sin(hy)
+    return np.array([sr * cp * cy - cr * sp * sy,
+                     cr * sp * cy + sr * cp * sy,
+                     cr * cp * sy - sr * sp * cy,
+                     cr * cp * cy + sr * sp * sy])
+
+
+def rpy_from_quaternion(q: np.ndarray, reference: np.ndarray | None = None) -> np.ndarray:
+    """Euler angles [roll, pitch, yaw] of a unit quaternion [x, y, z, w] (see :func:`matrix_to_rpy`)."""
+    x, y, z, w = q
+    R = np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+                  [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+                  [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
+    return matrix_to_rpy(R, reference)

@@ -1,0 +1,254 @@
+"""Experiment scenario files (``config/experiments/*.yaml``): load, validate, derive node parameters.
+
+A scenario holds everything one experiment needs::
+
+    experiment:   name, duration_s, mode (lockstep | realtime), default case, seed, description
+    scene:        the bridge's scene (docs/bridge.md), inline; or scene_file: path relative to this file
+    team:         graph {topology | edges}, k0, stale_timeout_s, sync {policy, slop_s, queue_size, implementation}
+    controller:   robot-node parameters shared by every robot (names of coop_admittance.robot_params)
+    trajectory:   trajectory.* robot parameters without the prefix (type, radius, sweep, ...)
+    cases:        {name: {robot parameter: value}}: the four case studies of seed 001 by default
+    recording:    ground_truth_divisor, status_divisor, extra_topics
+    metrics:      wrench_floor_N (normalization floor of the estimation errors)
+
+The robot parameters that follow from the scene (ids, team size, models, hardware, NOMINAL base
+poses, object model and initial pose, grasp offsets, control period, wrist tool) are derived here,
+never written twice. The calibration error stays in the scene: only the bridge knows the true bases.
+Every field is validated on load; an error names the dotted field, the value and what was expected.
+"""
+
+from __future__ import annotations
+
+import copy
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Mapping
+
+import yaml
+
+from coop_admittance.robot_params import SPECS as ROBOT_SPECS
+from coop_admittance.robot_params import build as build_robot
+from coop_estimator.errors import ConfigurationError
+from coop_sim_bridge.scene_config import SceneConfig, scene_from_mapping
+
+ROBOT_SPEC = {s.name: s for s in ROBOT_SPECS}
+MODES = ("lockstep", "realtime")
+#: seed 001's four case studies (section VI)
+DEFAULT_CASES: dict[str, dict[str, bool]] = {
+    "positional": {"external.enabled": False, "internal.enabled": False},
+    "external": {"external.enabled": True, "internal.enabled": False},
+    "internal": {"external.enabled": False, "internal.enabled": True},
+    "full": {"external.enabled": True, "internal.enabled": True},
+}
+#: robot parameters that the scene determines (a scenario may not set them by hand)
+DERIVED = ("robot_id", "team_size", "robot.model", "robot.hardware", "robot.base_xyz", "robot.base_rpy",
+           "control.period_s", "object.shape", "object.size", "object.mass", "object.cylinder_axis",
+           "object.initial_xyz", "object.initial_rpy", "grasps.xyz_rpy", "ft.tool_mass", "ft.tool_com",
+           "ft.sensor_to_ee_xyz_rpy", "control.mode")
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """A validated scenario.
+
+    Attributes:
+        path: the file it came from; name, description; duration_s [s] simulated time of a run;
+        mode: default time mode; default_case; scene: the bridge's SceneConfig; scene_data: the raw
+        scene mapping (written for the bridge); shared: robot parameters common to all robots;
+        cases: case name -> robot parameter overrides; recording, metrics: options.
+    """
+
+    path: Path
+    name: str
+    description: str
+    duration_s: float
+    mode: str
+    default_case: str
+    scene: SceneConfig
+    scene_data: dict
+    shared: dict
+    cases: dict[str, dict]
+    recording: dict = field(default_factory=dict)
+    metrics: dict = field(default_factory=dict)
+
+    @property
+    def n_robots(self) -> int:
+        return self.scene.n_robots
+
+    def robot_parameters(self, robot_id: int, case: str | None = None, mode: str | None = None) -> dict:
+        """All parameters of robot ``robot_id``'s node for ``case`` (validated by the node's specs)."""
+        case = case or self.default_case
+        if case not in self.cases:
+            raise ConfigurationError("case", case, f"one of {sorted(self.cases)}")
+        values = dict(self.shared)
+        values.update(self.cases[case])
+        values.update(self._derived(robot_id))
+        values["control.mode"] = mode or self.mode
+        out = {}
+        for name, value in values.items():
+            out[name] = ROBOT_SPEC[name].validate(value)
+        build_robot({**{s.name: s.default for s in ROBOT_SPECS}, **out})  # cross-checks (graph, sizes)
+        return out
+
+    def _derived(self, k: int) -> dict:
+        scene = self.scene
+        robot = scene.robots[k]
+        obj = scene.object
+        if obj is None:
+            raise ConfigurationError("scene.object", None, "an object (the team carries one)")
+        grasps: list[float] = []
+        for r in scene.robots:
+            if r.grasp is None:
+                raise ConfigurationError(f"scene.robots[{r.id}].grasp", None, "a grasp on the object")
+            grasps += [float(v) for v in (*r.grasp.xyz, *r.grasp.rpy)]
+        if obj.shape == "box":
+            size, axis = [float(v) for v in obj.size], "z"
+        else:
+            size, axis = [obj.radius, obj.length, obj.inner_radius], "x"   # the bridge's pipe axis is obj x
+        out = {
+            "robot_id": k, "team_size": scene.n_robots, "robot.model": robot.model,
+            "robot.hardware": robot.profile,
+            "robot.base_xyz": [float(v) for v in robot.base.xyz], "robot.base_rpy": [float(v) for v in robot.base.rpy],
+            "control.period_s": robot.cycle_steps * scene.physics.timestep,
+            "object.shape": obj.shape, "object.size": size, "object.mass": obj.mass, "object.cylinder_axis": axis,
+            "object.initial_xyz": [float(v) for v in obj.pose.xyz], "object.initial_rpy": [float(v) for v in obj.pose.rpy],
+            "grasps.xyz_rpy": grasps,
+        }
+        if robot.tool is not None:
+            out["ft.tool_mass"] = robot.tool.mass
+            out["ft.tool_com"] = [float(v) for v in robot.tool.com]
+            out["ft.sensor_to_ee_xyz_rpy"] = [float(v) for v in (*robot.tool.tcp.xyz, *robot.tool.tcp.rpy)]
+        return out
+
+    def bridge_parameters(self, scene_file: Path, mode: str | None = None, **extra: Any) -> dict:
+        """Parameters of the bridge node for this scenario."""
+        divisor = int(self.recording.get("ground_truth_divisor", 1))
+        return {"scene_file": str(scene_file), "mode": mode or self.mode, "ground_truth_rate_divisor": divisor,
+                **extra}
+
+
+def load_scenario(path: str | Path) -> Scenario:
+    """Read and validate a scenario file (module docstring).
+
+    Raises:
+        ConfigurationError: a missing file or a bad field, named by its dotted path.
+    """
+    p = Path(path)
+    if not p.is_file():
+        raise ConfigurationError("scenario", str(path), "an existing YAML file")
+    try:
+        data = yaml.safe_load(p.read_text())
+    except yaml.YAMLError as exc:
+        raise ConfigurationError("scenario", str(path), f"valid YAML ({exc})") from exc
+    return scenario_from_mapping(data, p)
+
+
+def scenario_from_mapping(data: Any, path: Path) -> Scenario:
+    """A :class:`Scenario` from a parsed mapping (``path`` resolves ``scene_file``)."""
+    if not isinstance(data, Mapping):
+        raise ConfigurationError("scenario", type(data).__name__, "a YAML mapping")
+    _only(data, "", ("experiment", "scene", "scene_file", "team", "controller", "trajectory", "cases",
+                     "recording", "metrics"))
+    exp = _mapping(data, "experiment")
+    _only(exp, "experiment", ("name", "description", "duration_s", "mode", "case"))
+    name = str(exp.get("name", path.stem))
+    duration = exp.get("duration_s", 20.0)
+    if isinstance(duration, bool) or not isinstance(duration, (int, float)) or not duration > 0:
+        raise ConfigurationError("experiment.duration_s", duration, "a number > 0 [s]")
+    mode = exp.get("mode", "lockstep")
+    if mode not in MODES:
+        raise ConfigurationError("experiment.mode", mode, f"one of {MODES}")
+    if ("scene" in data) == ("scene_file" in data):
+        raise ConfigurationError("scene", "both" if "scene" in data else "neither",
+                                 "exactly one of 'scene' (inline) or 'scene_file' (path)")
+    if "scene" in data:
+        scene_data = copy.deepcopy(data["scene"])
+    else:
+        scene_path = (path.parent / str(data["scene_file"])).resolve()
+        if not scene_path.is_file():
+            raise ConfigurationError("scene_file", str(data["scene_file"]), f"an existing file ({scene_path})")
+        raw = yaml.safe_load(scene_path.read_text())
+        scene_data = copy.deepcopy(raw["scene"] if isinstance(raw, Mapping) and "scene" in raw else raw)
+    scene = scene_from_mapping(scene_data, root="scene")
+    shared = _robot_params("controller", _mapping(data, "controller"))
+    team = _mapping(data, "team")
+    _only(team, "team", ("graph", "k0", "stale_timeout_s", "sync"))
+    graph = team.get("graph", {"topology": "directed_ring"})
+    if not isinstance(graph, Mapping):
+        raise ConfigurationError("team.graph", graph, "a mapping {topology: ...} or {edges: [[j, i], ...]}")
+    _only(graph, "team.graph", ("topology", "edges"))
+    if "edges" in graph:
+        edges = graph["edges"]
+        if not isinstance(edges, list) or not all(isinstance(e, (list, tuple)) and len(e) == 2 for e in edges):
+            raise ConfigurationError("team.graph.edges", edges, "a list of [sender, receiver] pairs")
+        shared["graph.topology"] = "edges"
+        shared["graph.edges"] = [int(v) for e in edges for v in e]
+    else:
+        shared["graph.topology"] = graph.get("topology", "directed_ring")
+    for key, param in (("k0", "consensus.k0"), ("stale_timeout_s", "consensus.stale_timeout_s")):
+        if key in team:
+            shared[param] = team[key]
+    sync = team.get("sync", {})
+    _only(sync, "team.sync", ("policy", "slop_s", "queue_size", "implementation"))
+    for key, value in sync.items():
+        shared[f"sync.{key}"] = value
+    traj = _mapping(data, "trajectory")
+    shared.update(_robot_params("trajectory", {f"trajectory.{k}": v for k, v in traj.items()}, strip="trajectory."))
+    recording = _mapping(data, "recording")
+    _only(recording, "recording", ("ground_truth_divisor", "status_divisor", "extra_topics"))
+    if "status_divisor" in recording:
+        shared["status.divisor"] = recording["status_divisor"]
+    for name_, value in shared.items():
+        shared[name_] = ROBOT_SPEC[name_].validate(value)
+    cases_raw = data.get("cases", DEFAULT_CASES)
+    if not isinstance(cases_raw, Mapping) or not cases_raw:
+        raise ConfigurationError("cases", cases_raw, "a mapping of case name -> robot parameter overrides")
+    cases = {str(c): _robot_params(f"cases.{c}", v or {}) for c, v in cases_raw.items()}
+    case = exp.get("case", "full" if "full" in cases else next(iter(cases)))
+    if case not in cases:
+        raise ConfigurationError("experiment.case", case, f"one of {sorted(cases)}")
+    metrics = _mapping(data, "metrics")
+    _only(metrics, "metrics", ("wrench_floor_N",))
+    scenario = Scenario(path=path, name=name, description=str(exp.get("description", "")), duration_s=float(duration),
+                        mode=mode, default_case=case, scene=scene, scene_data=scene_data, shared=shared, cases=cases,
+                        recording=dict(recording), metrics=dict(metrics))
+    for c in cases:                       # every robot of every case must build (fails at load, not mid-run)
+        for k in range(scenario.n_robots):
+            scenario.robot_parameters(k, c)
+    return scenario
+
+
+def _mapping(data: Mapping, key: str) -> dict:
+    value = data.get(key, {})
+    if value is None:
+        return {}
+    if not isinstance(value, Mapping):
+        raise ConfigurationError(key, value, "a mapping")
+    return dict(value)
+
+
+def _only(data: Mapping, where: str, allowed: tuple[str, ...]) -> None:
+    for key in data:
+        if key not in allowed:
+            field_ = f"{where}.{key}" if where else str(key)
+            raise ConfigurationError(field_, data[key], f"a known field ({', '.join(allowed)})")
+
+
+def _robot_params(where: str, values: Mapping, strip: str = "") -> dict:
+    out = {}
+    for name, value in values.items():
+        if name not in ROBOT_SPEC:
+            raise ConfigurationError(f"{where}.{name[len(strip):] if strip else name}", value,
+                                     "a robot-node parameter (see `ros2 run coop_admittance robot_node --help`)")
+        if name in DERIVED:
+            raise ConfigurationError(f"{where}.{name}", value, "nothing: it is derived from the scene")
+        try:
+            out[name] = ROBOT_SPEC[name].validate(value)
+        except ConfigurationError as exc:
+            raise ConfigurationError(f"{where}.{name[len(strip):] if strip else name}", value, exc.expected) from exc
+    return out
+
+
+def ros_params_file(node_name: str, params: Mapping[str, Any]) -> str:
+    """A ROS 2 parameter file (``--params-file``) for one node: ``{node_name: {ros__parameters: ...}}``."""
+    return yaml.safe_dump({node_name: {"ros__parameters": dict(params)}}, sort_keys=True, default_flow_style=None)
