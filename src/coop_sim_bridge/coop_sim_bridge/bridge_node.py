@@ -44,6 +44,7 @@ from coop_estimator.errors import CoopError
 from coop_estimator.ros_params import declare_and_read, help_text
 from coop_sim_bridge import messages as M
 from coop_sim_bridge.cell import ArmSample, CellSimulation, StepOutput
+from coop_sim_bridge.hardware import Code
 from coop_sim_bridge.params import PARAMS, SUMMARY
 from coop_sim_bridge.scene_config import load_scene
 
@@ -166,9 +167,10 @@ class BridgeNode(Node):
         info = self.cell.status(k)
         self._status_pubs[k].publish(M.arm_status_msg(info, stamp_ns))
         if info.code != self._last_code[k]:
-            if self._last_code[k] is not None:
-                log = self.get_logger().error if info.code else self.get_logger().info
-                log(f"robot {k}: {info.code.name} {info.text}")
+            if self._last_code[k] is not None and info.code != Code.OK:
+                self.get_logger().error(f"robot {k}: {info.code.name} {info.text}")
+            elif self._last_code[k] is not None:
+                self.get_logger().info(f"robot {k}: back to OK")
             self._last_code[k] = info.code
 
     def _publish_outputs(self, out: StepOutput, step: int) -> None:

@@ -333,8 +333,9 @@ class CellSimulation:
         return self.arms[robot_id].slot is not None
 
     def waiting_for(self) -> tuple[int, ...]:
-        """Due arms of the current step still without an accepted command."""
-        return tuple(k for k in self._due if self.arms[k].slot is None)
+        """Due arms of the current step that still need a command: no accepted command yet, and
+        not stopped by a latched error (a stopped arm ignores commands until it is reset)."""
+        return tuple(k for k in self._due if self.arms[k].slot is None and self.arms[k].hw.ok)
 
     def finish_step(self) -> StepOutput:
         """Apply the hardware cycles and joint controllers, integrate to state s+1.
