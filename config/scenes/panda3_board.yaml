@@ -14,7 +14,8 @@
 #
 # Obstacle: a placeholder for the experiment author. Placed so that the board's leading short edge
 # (object x = +0.45 m) touches it when the counter-clockwise motion has done 68 % of its arc (t = 11 s
-# for a 2 s pause + 15 s quintic motion); 14 cm clear of the board at the start.
+# for a 2 s pause + 15 s quintic motion; 10.9 s with a septic law); 8.8 cm clear of the board at the
+# start, and never closer when the motion turns clockwise.
 #
 # Calibration errors (true base = nominal base @ error, error in the nominal base frame) on robots 1
 # and 2: a few mm and a few tenths of a degree, the source of internal wrenches; set to 0 for an

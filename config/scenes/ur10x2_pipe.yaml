@@ -53,7 +53,7 @@ scene:
       base: {xyz: [0.0, -1.5, 0.0], rpy: [0.0, 0.0, 0.0]}
       calibration_error: {xyz: [0.0, 0.0, 0.0], rpy: [0.0, 0.0, 0.0]}
       grasp: {xyz: [-0.1, 0.0, 0.0], rpy: [-1.5707963267948966, 0.0, -1.5707963267948966]}
-      q_guess: [0.408, -1.243, 1.642, 2.742, -0.408, 0.0]
+      q_guess: [-2.289, -1.899, -1.642, 0.399, 2.289, 0.0]  # wrist 2 far from 0 and pi (UR wrist singularity)
       following_error_window: 0.02
       tool:
         mass: 1.2

@@ -61,9 +61,13 @@ def _ro(a: np.ndarray) -> np.ndarray:
     return a
 
 
-def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """a x b for (3,) vectors (np.cross costs ~10x more for one pair)."""
-    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]])
+_NEXT = np.array([1, 2, 0])
+_PREV = np.array([2, 0, 1])
+
+
+def _cross_rows(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Row-wise a x b of (m, 3) arrays (np.cross costs several times more for small inputs)."""
+    return a[:, _NEXT] * b[:, _PREV] - a[:, _PREV] * b[:, _NEXT]
 
 
 class GroundTruthProbe:
@@ -76,6 +80,9 @@ class GroundTruthProbe:
     def __init__(self, scene: SceneModel) -> None:
         self.scene = scene
         self._weld_of_arm = [a.weld_id for a in scene.arms]
+        self._grasping = np.array([k for k, a in enumerate(scene.arms) if a.weld_id >= 0], dtype=np.int64)
+        self._welds = np.array([scene.arms[k].weld_id for k in self._grasping], dtype=np.int64)
+        self._ee_sites = np.array([a.ee_site for a in scene.arms], dtype=np.int64)
         self._obstacles = np.array(scene.obstacle_geoms, dtype=np.int64)
         self._first_contact = -1.0
         self._twist = np.zeros(6)
@@ -88,7 +95,7 @@ class GroundTruthProbe:
         """Ground truth of the state whose constraint forces ``data`` holds (after ``mj_step2``)."""
         sm = self.scene
         n = len(sm.arms)
-        ee = np.array([data.site_xpos[a.ee_site] for a in sm.arms]).reshape(n, 3)
+        ee = data.site_xpos[self._ee_sites]
         wrenches = np.zeros((n, 6))
         env = np.zeros(6)
         in_contact = False
@@ -108,14 +115,12 @@ class GroundTruthProbe:
                 if ne != 6 * sm.model.neq:
                     raise NumericalError(f"{ne} equality rows for {sm.model.neq} welds (expected 6 each)")
                 per_weld = (J[:ne] * force[:ne, None]).reshape(ne // 6, 6, 6).sum(axis=1)  # (n_welds, 6)
-                for k, weld in enumerate(self._weld_of_arm):
-                    if weld < 0:
-                        continue
-                    tau = per_weld[weld]  # rows are in equality-id order, all welds always active
-                    f = tau[:3]
-                    mu = R @ tau[3:] + _cross(pos - ee[k], f)  # about the CoM, then about p_k
-                    wrenches[k, :3] = f
-                    wrenches[k, 3:] = mu
+                tau = per_weld[self._welds]  # rows in equality-id order, every weld always active
+                f = tau[:, :3]
+                # moment about the CoM (local -> world), then about p_k: mu + (p_o - p_k) x f
+                mu = tau[:, 3:] @ R.T + _cross_rows(pos - ee[self._grasping], f)
+                wrenches[self._grasping, :3] = f
+                wrenches[self._grasping, 3:] = mu
             first = ne + data.nf + data.nl
             if nefc > first and data.ncon:
                 ids = data.efc_id[first:nefc]
