@@ -20,6 +20,7 @@ the node writes ``stats_file`` (if set), shuts down and the process exits 0.
 
 from __future__ import annotations
 
+import gc
 import json
 import signal
 import sys
@@ -33,7 +34,6 @@ import rclpy
 from coop_msgs.msg import ArmState, ArmStatus, GroundTruth, JointCommand
 from coop_msgs.srv import ResetArm
 from geometry_msgs.msg import WrenchStamped
-from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
@@ -47,6 +47,7 @@ from coop_sim_bridge.cell import ArmSample, CellSimulation, StepOutput
 from coop_sim_bridge.hardware import Code
 from coop_sim_bridge.params import PARAMS, SUMMARY
 from coop_sim_bridge.scene_config import load_scene
+from coop_sim_bridge.wait import InputWaiter
 
 #: wall time between two publications of /clock while waiting at start [s]
 _START_CLOCK_PERIOD = 0.05
@@ -72,7 +73,8 @@ class _Pacing:
                 "period_mean_s": float(dt.mean()), "period_std_s": float(dt.std()),
                 "period_p99_s": float(np.percentile(dt, 99)), "period_max_s": float(dt.max()),
                 "lateness_mean_s": float(late.mean()), "lateness_p99_s": float(np.percentile(late, 99)),
-                "rate_hz": float((t.size - 1) / (t[-1] - t[0])), "overruns": self.overruns}
+                "rate_hz": float((t.size - 1) / (t[-1] - t[0])), "overruns": self.overruns,
+                "worst_periods": [[int(i), float(dt[i])] for i in np.argsort(dt)[-5:][::-1]]}
 
 
 #: arm states, commands, F/T: reliable (a lockstep run must not lose a sample), 100 deep
@@ -102,8 +104,6 @@ class BridgeNode(Node):
                                f"({', '.join(r.profile for r in cfg.robots)}), dt = {self.cell.dt:g} s, "
                                f"mode {self.p['mode']}")
         self._names = [list(a.index.joint_names) for a in self.cell.arms]
-        self._executor = SingleThreadedExecutor(context=self.context)
-        self._executor.add_node(self)
         self._clock_pub = self.create_publisher(Clock, topics.CLOCK, CLOCK_QOS)
         self._state_pubs = [self.create_publisher(ArmState, topics.arm_state(k), STREAM_QOS)
                             for k in range(cfg.n_robots)]
@@ -116,6 +116,7 @@ class BridgeNode(Node):
                                                    lambda msg, k=k: self._on_command(k, msg), STREAM_QOS)
                           for k in range(cfg.n_robots)]
         self._reset_srv = self.create_service(ResetArm, topics.RESET_ARM, self._on_reset)
+        self._waiter = InputWaiter(self.context, self._cmd_subs, [self._reset_srv])
         self._status_every = max(1, int(round(self.p["status_period_s"] / self.cell.dt)))
         self._last_code = [None] * cfg.n_robots
         self._rejections = [Counter() for _ in range(cfg.n_robots)]
@@ -185,7 +186,8 @@ class BridgeNode(Node):
 
     # ------------------------------------------------------------ loops
     def _spin(self, timeout: float) -> None:
-        self._executor.spin_once(timeout_sec=max(0.0, timeout))
+        """Handle the inputs that arrive within ``timeout`` [s] (commands, reset requests)."""
+        self._waiter.wait(timeout)
 
     def _unmatched(self) -> list[int]:
         """Arms whose state has no subscriber or whose command topic has no publisher."""
@@ -217,6 +219,10 @@ class BridgeNode(Node):
         for k in range(len(self.cell.arms)):
             self._publish_status(k, 0)
         self._wait_for_peers()
+        # Everything built so far (models, imports) lives to the end: move it out of the collector's
+        # generations, so that a full collection during the loop only scans the per-step garbage.
+        gc.collect()
+        gc.freeze()
         self._t_start = time.monotonic()
         if self.p["mode"] == "lockstep":
             self._run_lockstep()
@@ -297,8 +303,6 @@ class BridgeNode(Node):
                 path.parent.mkdir(parents=True, exist_ok=True)
                 path.write_text(json.dumps(rep, indent=2))
         finally:
-            self._executor.remove_node(self)
-            self._executor.shutdown(timeout_sec=0.0)
             self.destroy_node()
 
 

@@ -11,6 +11,11 @@ Time: step s is the state at t_s = s * timestep (integer nanoseconds, so stamps 
 hardware cycle counter (``ArmState.seq``) is ``s // cycle_steps``; its cycle starts at steps
 that are multiples of ``cycle_steps`` (Panda 1, ESTUN 5).
 
+When a command acts: Panda FCI, during the physics step of the state it answers (accepted only
+while that step waits for it). ESTUN CSP, from the start of the *next* cycle: the drive latches the
+set-point at the next SYNC, one cycle (5 ms) of transport delay as on an EtherCAT bus; the
+command for cycle c is accepted from the first step of cycle c until cycle c+1 starts.
+
 Measured joint torque (Panda ``tau_J``, ``ArmState.joint_state.effort``): the sample of state s
 carries the link-side torque that acted during the previous step, from state s-1 to s,
 
@@ -151,8 +156,12 @@ class _Arm:
                                     np.random.default_rng([seed, config.id, _FT_STREAM]))
         self.qpos, self.dofs, self.actuators = index.qpos, index.dofs, index.actuators
         self.tau_J = np.zeros(self.n)
+        # Panda: a command acts in the step it answers. CSP: the drive latches the set-point at the
+        # next SYNC, so the command answering cycle c acts from cycle c+1 (its slot stays open all cycle).
+        self.latency = 1 if config.profile == "estun_ethercat" else 0
         self.slot: tuple[Mode, np.ndarray] | None = None
         self.slot_seq = -1       # cycle whose slot is open (-1: none)
+        self.latched: tuple[Mode, np.ndarray] | None = None  # CSP: the command applied at this cycle
         self.rejected = 0
         self.last_seq = -1
 
@@ -268,6 +277,8 @@ class CellSimulation:
         for k in self._due:
             arm = self.arms[k]
             seq = self._step // arm.cycle_steps
+            if arm.latency:
+                arm.latched = arm.slot
             arm.slot, arm.slot_seq, arm.last_seq = None, seq, seq
             q = self.data.qpos[arm.qpos]
             qd = self.data.qvel[arm.dofs]
@@ -320,7 +331,10 @@ class CellSimulation:
             return Rejection.NON_FINITE
         if arm.hw.rejects(mode) is not None:
             return Rejection.WRONG_MODE
-        open_seq = arm.slot_seq if (self._begun and arm.config.id in self._due) else -1
+        if arm.latency:  # CSP: open from the cycle's first step until the next cycle starts
+            open_seq = arm.slot_seq
+        else:            # FCI: open only while the step it answers waits for it
+            open_seq = arm.slot_seq if (self._begun and arm.config.id in self._due) else -1
         current = self._step // arm.cycle_steps
         if seq != open_seq:
             return Rejection.FUTURE_SEQ if seq > current else Rejection.STALE_SEQ
@@ -335,7 +349,8 @@ class CellSimulation:
     def waiting_for(self) -> tuple[int, ...]:
         """Due arms of the current step that still need a command: no accepted command yet, and
         not stopped by a latched error (a stopped arm ignores commands until it is reset)."""
-        return tuple(k for k in self._due if self.arms[k].slot is None and self.arms[k].hw.ok)
+        return tuple(k for k in self._due
+                     if self.arms[k].slot is None and self.arms[k].slot_seq >= 0 and self.arms[k].hw.ok)
 
     def finish_step(self) -> StepOutput:
         """Apply the hardware cycles and joint controllers, integrate to state s+1.
@@ -352,11 +367,14 @@ class CellSimulation:
             qd = d.qvel[dof]
             gravity = d.qfrc_gravcomp[dof]
             if arm.config.id in due:
-                if arm.slot is None:
+                command = arm.latched if arm.latency else arm.slot
+                if command is None:
                     arm.hw.cycle(None, None, q, gravity)
                 else:
-                    arm.hw.cycle(arm.slot[0], arm.slot[1], q, gravity)
-                arm.slot, arm.slot_seq = None, -1
+                    arm.hw.cycle(command[0], command[1], q, gravity)
+                arm.latched = None
+                if not arm.latency:
+                    arm.slot, arm.slot_seq = None, -1
             d.ctrl[arm.actuators] = arm.hw.torque(q, qd, d.qfrc_bias[dof] - gravity, gravity)
         mujoco.mj_step2(self.model, d)
         stamp = self.time_ns
@@ -397,11 +415,18 @@ class CellSimulation:
                              missed_commands=hs.missed_commands, rejected_commands=arm.rejected)
 
     def reset_arm(self, robot_id: int) -> tuple[bool, str]:
-        """Clear arm ``robot_id``'s latched error (ResetArm); it then holds its current position."""
+        """Clear arm ``robot_id``'s latched error (ResetArm); it then holds its current position.
+
+        ESTUN: the set-points received before the reset (this cycle's and the latched one) are
+        dropped; the drive waits for the set-point answering the next cycle.
+        """
         if not isinstance(robot_id, (int, np.integer)) or not 0 <= robot_id < len(self.arms):
             return False, f"unknown robot id {robot_id} (robots 0 .. {len(self.arms) - 1})"
         arm = self.arms[robot_id]
+        was_faulted = not arm.hw.ok
         message = arm.hw.reset(np.array(self.data.qpos[arm.qpos]))
+        if was_faulted and arm.latency:  # CSP: set-points in flight from before the reset are dropped
+            arm.slot, arm.slot_seq, arm.latched = None, -1, None
         return arm.hw.ok, f"robot {robot_id}: {message}"
 
     # ---------------------------------------------------------------- introspection

@@ -272,12 +272,33 @@ def test_estun_cycle_is_every_5th_step_and_set_points_are_tracked() -> None:
     assert worst < 5e-3, f"tracking error {worst:.2e} rad at the end of a cycle"
 
 
+def test_estun_set_point_is_latched_at_the_next_cycle_and_may_arrive_during_the_cycle() -> None:
+    """CSP: the answer to cycle c acts from cycle c+1 (next SYNC); it is accepted until then."""
+    cell = _free_arm("ur10")
+    q0 = cell.joint_positions(0)
+    target = q0 + 1e-3
+    for s in range(5):  # cycle 0: answered at its last step (late, but within the cycle)
+        cell.begin_step()
+        if s == 4:
+            assert cell.submit(0, 0, Mode.POSITION, target) is None
+        cell.finish_step()
+    np.testing.assert_allclose(cell.arms[0].hw.setpoint, q0, atol=0)  # not yet latched
+    cell.begin_step()
+    assert cell.submit(0, 0, Mode.POSITION, target) is Rejection.STALE_SEQ  # cycle 1 started
+    cell.finish_step()
+    np.testing.assert_allclose(cell.arms[0].hw.setpoint, target, atol=0)  # latched at step 5
+    for _ in range(4):
+        cell.step({})
+    cell.step({})  # cycle 2 starts: the answer to cycle 1 is missing
+    assert cell.status(0).missed_commands == 1
+
+
 def test_estun_forced_following_error_faults_the_axis() -> None:
     cell = _free_arm("ur10")
     q0 = cell.joint_positions(0)
     target = q0.copy()
     target[1] += 0.3  # 0.3 rad in one 5 ms cycle: 60 rad/s, far beyond what the drive can follow
-    for s in range(10):
+    for s in range(15):  # answered at cycle 1 (step 5), latched at cycle 2 (step 10)
         cell.step({0: (Mode.POSITION, target if s >= 5 else q0)})
     st = cell.status(0)
     assert st.code == Code.FOLLOWING_ERROR and st.text.startswith("axis 2 following error"), st
