@@ -12,12 +12,11 @@ sizes change with N. Writes <out>/core.json:
     per_cycle_p90_us    {N: 90th percentile}
     stage_us            {N: {stage: median [us]}}: each stage alone, called in a loop on the
                         inputs of a live tick through the public API the controller uses
-    stage_in_tick_us    {N: {stage: median [us]}}: the same stages timed inside real ticks
-                        (wrapped with timers), plus the controller's own steps (state machine,
-                        end-effector pose, grasp matrix, result). Inside a tick every stage is
-                        slower than alone (cold caches between the stages); the difference between
-                        per_cycle_us and the sum of stage_us is that effect plus the controller's
-                        glue.
+    stage_in_tick_us    {N: {stage: median [us]}}: the stages as the controller times them inside
+                        real ticks (coop_admittance.controller.STAGES, CooperativeController.stage_s),
+                        glue included. Inside a tick every stage is slower than alone (the caches
+                        are shared by the stages); that effect and the controller's glue are the
+                        difference between per_cycle_us and the sum of stage_us.
     receive_bank_us     {N: median cost of merging one neighbour bank (the node's callback)}
     growth              per_cycle_us[16] / per_cycle_us[2] and the ratio of the team sizes
     machine             load average before/after, CPU count, versions
@@ -37,7 +36,6 @@ import os
 import platform
 import sys
 import time
-from collections import defaultdict
 from pathlib import Path
 from typing import Callable
 
@@ -134,6 +132,7 @@ def _loop(fn: Callable[[], object], reps: int) -> float:
 def isolated_stages(cell: Cell, reps: int) -> dict[str, float]:
     """Each stage alone, on the inputs of the controller's current state (public API calls that
     ``CooperativeController.tick`` makes; stateful stages keep stepping with increasing stamps)."""
+    from coop_admittance.closed_chain import ClosedChain
     from coop_estimator.grasp import Grasp
     from coop_estimator.spatial import rpy_to_matrix
 
@@ -165,7 +164,7 @@ def isolated_stages(cell: Cell, reps: int) -> dict[str, float]:
     h_o, h_int = grasp_split()
     out["external"] = _loop(lambda: c.external.step(x_od, xd_od, xdd_od, h_o, DT), reps)
     x_or, xd_or, xdd_or = c.external.step(x_od, xd_od, xdd_od, h_o, DT)
-    chain = c.chains[0]
+    chain = ClosedChain(cfg.T_obj_ee[0])
     phi_ref = np.array(x_or[3:])
     out["closed_chain"] = _loop(lambda: chain.ee_motion(x_or, xd_or, xdd_or, phi_ref), reps)
     x_di, xd_di, xdd_di = chain.ee_motion(x_or, xd_or, xdd_or, phi_ref)
@@ -177,62 +176,22 @@ def isolated_stages(cell: Cell, reps: int) -> dict[str, float]:
     return out
 
 
-#: (attribute path on the controller, stage name) timed inside real ticks
-_IN_TICK = (("model.update", "robot_model"), ("observer.update_from_terms", "observer"),
-            ("bank.update", "consensus"), ("_next_state", "state_machine"),
-            ("config.trajectory", "trajectory"), ("_grasp", "grasp_matrix"),
-            ("external.step", "external"), ("chains.0.ee_motion", "closed_chain"),
-            ("internal.step", "internal"), ("base.twist_motion_to_base", "base_frame"),
-            ("clik.step_terms", "clik"), ("_result", "result"))
-
-
-def in_tick_stages(n: int, ticks: int) -> dict[str, float]:
-    """Stages timed inside real ticks of a fresh controller (timer wrappers on its attributes;
-    grasp splits and the end-effector pose are module functions, wrapped where the controller
-    looks them up). Stages the controller does not have are skipped."""
+def in_tick_stages(cell: Cell, ticks: int) -> dict[str, float]:
+    """Median wall time [us] of each stage the controller itself records inside real ticks
+    (``coop_admittance.controller.STAGES`` and ``CooperativeController.stage_s``); empty if the
+    controller does not record them."""
     import coop_admittance.controller as controller_module
-    from coop_estimator.grasp import Grasp
 
-    cell = Cell(n)
-    acc: dict[str, list[float]] = defaultdict(list)
-    pc = time.perf_counter
-
-    def timed(name: str, fn: Callable) -> Callable:
-        def wrapper(*args: object, **kwargs: object) -> object:
-            t0 = pc()
-            result = fn(*args, **kwargs)
-            acc[name].append(pc() - t0)
-            return result
-        return wrapper
-
-    for path, name in _IN_TICK:
-        *parents, attr = path.split(".")
-        owner: object = cell.controller
-        try:
-            for p in parents:
-                owner = owner[int(p)] if p.isdigit() else getattr(owner, p)  # type: ignore[index]
-            object.__setattr__(owner, attr, timed(name, getattr(owner, attr)))
-        except (AttributeError, IndexError, TypeError):
-            continue
-    saved = {"object_wrench": Grasp.object_wrench, "own_internal": Grasp.own_internal,
-             "pose_vector": getattr(controller_module, "pose_vector", None)}
-    Grasp.object_wrench = timed("grasp_object_wrench", Grasp.object_wrench)  # type: ignore[method-assign]
-    Grasp.own_internal = timed("grasp_own_internal", Grasp.own_internal)  # type: ignore[method-assign]
-    if saved["pose_vector"] is not None:
-        controller_module.pose_vector = timed("ee_pose", saved["pose_vector"])
-    try:
-        for _ in range(300):
-            cell.tick()
-        acc.clear()
-        whole = [cell.tick() for _ in range(ticks)]
-    finally:
-        Grasp.object_wrench = saved["object_wrench"]  # type: ignore[method-assign]
-        Grasp.own_internal = saved["own_internal"]  # type: ignore[method-assign]
-        if saved["pose_vector"] is not None:
-            controller_module.pose_vector = saved["pose_vector"]
-    out = {name: round(_median_us(v), 2) for name, v in acc.items()}
-    out["sum"] = round(sum(out.values()), 2)
-    out["tick_instrumented"] = round(_median_us(whole), 2)
+    names = getattr(controller_module, "STAGES", None)
+    if names is None or not hasattr(cell.controller, "stage_s"):
+        return {}
+    acc: list[list[float]] = []
+    for _ in range(ticks):
+        cell.tick()
+        acc.append(list(cell.controller.stage_s))
+    med = np.median(np.array(acc), axis=0) * 1e6
+    out = {name: round(float(v), 2) for name, v in zip(names, med)}
+    out["sum"] = round(float(med.sum()), 2)
     return out
 
 
@@ -268,14 +227,14 @@ def main() -> int:
             samples[n] += [cell.tick() for _ in range(args.ticks)]
     per_cycle = {str(n): round(_median_us(s), 2) for n, s in samples.items()}
     p90 = {str(n): round(float(np.percentile(s, 90)) * 1e6, 2) for n, s in samples.items()}
-    stages, receive = {}, {}
+    in_tick = {str(n): in_tick_stages(cell, args.ticks) for n, cell in cells.items()}
+    stages, receive = {}, {}  # last: the isolated calls leave the controllers' clocks ahead
     for n, cell in cells.items():
         st = isolated_stages(cell, args.stage_reps)
         receive[str(n)] = round(st.pop("consensus_receive"), 2)
         st = {k: round(v, 2) for k, v in st.items()}
         st["sum"] = round(sum(st.values()), 2)
         stages[str(n)] = st
-    in_tick = {str(n): in_tick_stages(n, args.ticks) for n in TEAM_SIZES}
     load_after = _load()
     lo, hi = TEAM_SIZES[0], TEAM_SIZES[-1]
     result = {
@@ -303,13 +262,9 @@ def main() -> int:
         print(f"{n:4d} {per_cycle[str(n)]:10.1f} {p90[str(n)]:10.1f} {stages[str(n)]['sum']:14.1f}")
     verdict = "met" if per_cycle["3"] <= TARGET_US else "NOT met"
     print(f"target <= {TARGET_US:g} us at N = 3: {verdict}; growth N {lo} -> {hi}: x{result['growth']['per_cycle_ratio']}")
-    names = list(stages["3"])
-    print("stage (N = 3)        alone [us]   in tick [us]")
-    for name in names:
-        print(f"  {name:20s} {stages['3'][name]:8.1f} {in_tick['3'].get(name, float('nan')):12.1f}")
-    for name in in_tick["3"]:
-        if name not in names:
-            print(f"  {name:20s} {'':8s} {in_tick['3'][name]:12.1f}")
+    print("stages alone, N = 3 [us]: " + ", ".join(f"{k} {v:.1f}" for k, v in stages["3"].items()))
+    if in_tick["3"]:
+        print("stages in the tick, N = 3 [us]: " + ", ".join(f"{k} {v:.1f}" for k, v in in_tick["3"].items()))
     return 0
 
 
