@@ -13,20 +13,30 @@ Per tick of robot i, at the control instant t of its own arm sample (section VI)
 5. CLIK in the robot's own base frame (the reference is moved with the NOMINAL calibration
    T_world_base, as on a real cell) -> joint velocities within the arm's limits.
 
-States (issue 5): WAITING until the own arm and every in-neighbour has been heard; RUNNING;
-HOLD when an in-neighbour is stale beyond the timeout or an own input is invalid; FAULT while the
-arm reports an error. Outside RUNNING the command is CLIK's limited braking toward zero velocity
-(a real arm reflexes on an instantaneous stop, so "zero velocity" is reached within the
-acceleration and jerk limits). When RUNNING resumes, the filters restart from the current
-references. The first ``warmup_s`` seconds of RUNNING pass the desired trajectory through both
-filters while the observers converge (their residuals start at zero, as on a real arm).
+States (issue 5): WAITING until the own arm and every in-neighbour has been heard (and, on an F/T
+arm, until the sensor bias is estimated); RUNNING; HOLD when an in-neighbour is stale beyond the
+timeout, the own wrench is not finite, the wrist sensor is silent beyond the timeout, or the node
+reports an invalid own sample (:meth:`CooperativeController.hold`); FAULT while the arm reports
+an error. Outside RUNNING the command is CLIK's limited braking toward zero velocity (a real arm
+reflexes on an instantaneous stop, so "zero velocity" is reached within the acceleration and
+jerk limits).
+
+Filters. The first ``warmup_s`` seconds after the FIRST entry into RUNNING pass the desired
+trajectory through both filters while the observers converge (their residuals start at zero, as
+on a real arm). When RUNNING resumes after HOLD or FAULT, both filters restart from their last
+references, at rest (the arm braked there): the reference does not jump onto the desired
+trajectory, which has moved on meanwhile; the admittance dynamics (eq 19, 20) bring it back. A
+filter that is switched off passes the desired motion through, so in the positional case the
+reference does jump (within CLIK's limits).
 
 Everything here is deterministic: the same inputs in the same order give bitwise the same
-outputs, which is what the offline replay (``coop-bag replay-node``) relies on.
+outputs, which is what lockstep runs and offline replays rely on. Each tick also records the wall
+time of its stages (:data:`STAGES`, :attr:`CooperativeController.stage_s`) for the benchmark.
 """
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass, field
 from enum import IntEnum
@@ -48,11 +58,15 @@ from coop_estimator.ft_sensor import FTProcessor, FTSensorConfig
 from coop_estimator.graph import CommunicationGraph
 from coop_estimator.grasp import Grasp
 from coop_estimator.momentum_observer import MomentumObserver, MomentumObserverConfig
-from coop_estimator.robot_model import RobotModel
+from coop_estimator.robot_model import RobotModel, RobotTerms
 from coop_estimator.spatial import pose_vector, rpy_to_matrix
 from coop_estimator.validation import as_int_in_range, as_positive, as_transform, as_vector
 
 HARDWARE = ("panda_fci", "estun_ethercat")
+
+#: Stages of one tick, in order; :attr:`CooperativeController.stage_s` holds their wall times [s].
+STAGES = ("model", "own_wrench", "consensus", "state", "trajectory", "grasp", "external",
+          "closed_chain", "internal", "clik", "output")
 
 
 class State(IntEnum):
@@ -81,7 +95,8 @@ class ControllerConfig:
         trajectory: desired object motion ``t [s] -> Motion`` (world, Euler), t from ``t_start``.
         t_start: [s] control time at which the trajectory's t = 0.
         k0: [1/s] consensus gain (eq 11); k0 * dt * in-degree <= 1.
-        stale_timeout_s: [s] an in-neighbour older than this sends the robot to HOLD.
+        stale_timeout_s: [s] an in-neighbour (or the wrist sensor) older than this sends the
+            robot to HOLD.
         observer: momentum-observer parameters (Panda); ``ft``: wrist-sensor parameters (ESTUN).
         ft_bias: (6,) known sensor bias (ESTUN) or ``None`` to estimate it from start-up samples.
         external, internal: filter gains, dead-zones and switches.
@@ -114,6 +129,8 @@ class ControllerConfig:
     warmup_s: float = 0.25
 
     def __post_init__(self) -> None:
+        if not isinstance(self.graph, CommunicationGraph):
+            raise ConfigurationError("graph", self.graph, "a CommunicationGraph")
         n = self.graph.n
         as_int_in_range("robot_id", self.robot_id, 0, n - 1)
         if self.model not in ("panda", "ur10"):
@@ -126,7 +143,14 @@ class ControllerConfig:
             raise ConfigurationError("T_obj_ee", len(self.T_obj_ee), f"{n} grasp offsets (one per robot)")
         object.__setattr__(self, "T_obj_ee", tuple(as_transform(f"T_obj_ee[{k}]", T)
                                                    for k, T in enumerate(self.T_obj_ee)))
+        if not callable(self.trajectory):
+            raise ConfigurationError("trajectory", self.trajectory, "a callable t [s] -> Motion")
+        object.__setattr__(self, "t_start", float(as_positive("t_start", self.t_start, allow_zero=True)))
         object.__setattr__(self, "k0", as_positive("k0", self.k0))
+        in_degree = self.graph.in_degree(self.robot_id)
+        if self.k0 * self.dt * in_degree > 1.0 + 1e-9:
+            raise ConfigurationError("k0", self.k0, f"<= {1.0 / (self.dt * in_degree):g} 1/s "
+                                     f"(k0 * dt * in-degree <= 1 with dt = {self.dt:g} s, in-degree {in_degree})")
         object.__setattr__(self, "stale_timeout_s", as_positive("stale_timeout_s", self.stale_timeout_s))
         object.__setattr__(self, "warmup_s", as_positive("warmup_s", self.warmup_s, allow_zero=True))
         if self.hardware == "panda_fci" and self.observer is None:
@@ -157,7 +181,8 @@ class ArmSample:
         seq: hardware cycle counter of the sample.
         q, qd: (n,) [rad, rad/s] joint positions and velocities.
         tau: (n,) [N m] measured link-side torques tau_J (Panda); may be zeros for ESTUN.
-        wrist: (6,) [N, N m] raw wrist F/T reading (sensor frame, about its origin) or ``None``.
+        wrist: (6,) [N, N m] raw wrist F/T reading (sensor frame, about its origin) or ``None``
+            when no new reading came with this sample (the previous one is held, see HOLD).
     """
 
     t: float
@@ -174,19 +199,23 @@ class TickResult:
 
     Attributes:
         state, reason: controller state after the tick and why (``""`` when RUNNING).
-        command: (n,) joint velocities [rad/s] (Panda) or absolute joint set-points [rad] (ESTUN).
+        command: (n,) joint velocities [rad/s] (Panda) or absolute joint set-points [rad] (ESTUN);
+            ``None`` only from :meth:`CooperativeController.hold` on an ESTUN arm before any valid
+            sample (no set-point is known: nothing may be sent).
         bank: (N, 6) [N, N m] ^i h_e (eq 15) to publish; row i is the own measurement.
         h_own, h_o, gamma_env, h_int: own wrench, ^i h_o (eq 16), estimated environment wrench on
             the external filter's input (generalized, before the dead-zone), ^i h_Ii (eq 17).
         x_od, x_or, xd_or, x_di, x_ri: (6,) desired / reference object pose, reference object
-            velocity, closed-chain and internal-filter end-effector poses.
-        x_ee: (6,) measured end-effector pose (forward kinematics, nominal base).
+            velocity, closed-chain and internal-filter end-effector poses (in HOLD on an invalid
+            sample, where they are unknown: the last measured end-effector pose).
+        T_world_ee: (4, 4) measured end-effector pose (forward kinematics, nominal base); the last
+            one known in HOLD on an invalid sample (identity before any valid sample).
         compute_s: [s] wall time of the tick.
     """
 
     state: State
     reason: str
-    command: np.ndarray
+    command: np.ndarray | None
     bank: np.ndarray
     h_own: np.ndarray
     h_o: np.ndarray
@@ -197,12 +226,31 @@ class TickResult:
     xd_or: np.ndarray
     x_di: np.ndarray
     x_ri: np.ndarray
-    x_ee: np.ndarray
+    T_world_ee: np.ndarray
     compute_s: float
+
+    @property
+    def x_ee(self) -> np.ndarray:
+        """(6,) [m, rad] measured end-effector pose [p; phi], world (principal Euler branch;
+        computed on demand: the node needs it only for the status message)."""
+        return pose_vector(self.T_world_ee)
+
+
+_ZEROS6 = np.zeros(6)
+_ZEROS6.setflags(write=False)
 
 
 class CooperativeController:
-    """Robot i's estimator-controller chain (module docstring). Not thread-safe: one tick at a time."""
+    """Robot i's estimator-controller chain (module docstring). Not thread-safe: one tick at a time.
+
+    Attributes:
+        state, reason: current state and why.
+        counters: ``ticks``, ``stale_events`` (entries into HOLD for a stale neighbour),
+            ``invalid_inputs`` (:meth:`hold` calls), ``wrist_missing`` (ticks without a new wrist
+            reading on an F/T arm).
+        stage_s: wall time [s] of each of :data:`STAGES` in the last :meth:`tick` (stages that did
+            not run are 0).
+    """
 
     def __init__(self, config: ControllerConfig) -> None:
         self.config = config
@@ -210,18 +258,19 @@ class CooperativeController:
         self.model = RobotModel.from_name(cfg.model)
         self.base = BaseFrame(cfg.T_world_base)
         self._R_wb = cfg.T_world_base[:3, :3].copy()
+        self._in_neighbours = cfg.in_neighbours
         self.bank = ConsensusBank.from_graph(cfg.graph, cfg.robot_id, cfg.k0, cfg.dt,
                                              stale_timeout_s=cfg.stale_timeout_s)
         self.observer = (MomentumObserver(self.model, cfg.observer, self._R_wb)
                          if cfg.hardware == "panda_fci" else None)
-        self.ft = FTProcessor(cfg.ft) if cfg.ft is not None else None
+        self.ft = FTProcessor(cfg.ft) if cfg.hardware == "estun_ethercat" else None
         if self.ft is not None and cfg.ft_bias is not None:
             self.ft.set_bias(cfg.ft_bias)
         ext_law = AdaptiveDamping(cfg.adaptive) if cfg.adaptive else ConstantDamping()
         int_law = AdaptiveDamping(cfg.adaptive) if cfg.adaptive else ConstantDamping()
         self.external = ExternalAdmittance(cfg.external, cfg.obj, ext_law)
         self.internal = InternalAdmittance(cfg.internal, int_law)
-        self.chains = tuple(ClosedChain(T) for T in cfg.T_obj_ee)
+        self.chain = ClosedChain(cfg.T_obj_ee[cfg.robot_id])
         self._p_obj_ee = np.array([T[:3, 3] for T in cfg.T_obj_ee])  # (N, 3) virtual sticks in obj axes
         self.clik = Clik.from_model(self.model, cfg.clik)
         self.state = State.WAITING
@@ -230,12 +279,15 @@ class CooperativeController:
         self._arm_ok = True
         self._arm_text = ""
         self._last_t: float | None = None
-        self._running_since: float | None = None
+        self._first_running: float | None = None
         self._filters_live = False
         self._phi_ee: np.ndarray | None = None
-        self._x_ee: np.ndarray | None = None
+        self._T_world_ee = np.eye(4)
         self._setpoint: np.ndarray | None = None
-        self.counters = {"stale_events": 0, "invalid_inputs": 0, "ticks": 0}
+        self._h_wrist = _ZEROS6
+        self._last_wrist_t: float | None = None
+        self.counters = {"ticks": 0, "stale_events": 0, "invalid_inputs": 0, "wrist_missing": 0}
+        self.stage_s = [0.0] * len(STAGES)
 
     # ----------------------------------------------------------------------------- inputs
     def receive_bank(self, sender: int, stamp_s: float, bank: np.ndarray) -> None:
@@ -246,140 +298,215 @@ class CooperativeController:
                 shape, non-finite values, stamp going backwards (the node counts and drops it).
         """
         self.bank.receive(sender, stamp_s, bank)
-        self._heard.add(sender)
+        self._heard.add(int(sender))
 
     def set_arm_status(self, ok: bool, text: str = "") -> None:
         """The bridge's view of the arm (coop_msgs/ArmStatus): an error sends the robot to FAULT."""
         self._arm_ok = bool(ok)
-        self._arm_text = text
+        self._arm_text = str(text)
 
     # ----------------------------------------------------------------------------- tick
     def tick(self, sample: ArmSample) -> TickResult:
-        """Run one control cycle on the own arm sample (module docstring, steps 1-5)."""
-        t0 = time.perf_counter()
+        """Run one control cycle on the own arm sample (module docstring, steps 1-5).
+
+        Raises:
+            ConfigurationError: ``sample.t`` not after the previous tick, or sample arrays of the
+                wrong size or non-finite (the node validates samples first, see :meth:`hold`).
+        """
+        pc = time.perf_counter
+        t0 = pc()
         cfg = self.config
-        dt = cfg.dt if self._last_t is None else sample.t - self._last_t
+        st = [0.0] * len(STAGES)
+        self.stage_s = st
+        t = float(sample.t)
+        dt = cfg.dt if self._last_t is None else t - self._last_t
         if not dt > 0.0:
             raise ConfigurationError("sample.t", sample.t, f"a control instant after {self._last_t!r} s")
-        self._last_t = sample.t
-        self.counters["ticks"] += 1
         terms = self.model.update(sample.q, sample.qd)
+        self._last_t = t
+        self.counters["ticks"] += 1
+        t1 = pc()
+        st[0] = t1 - t0
         h_own = self._own_wrench(terms, sample)
-        h_e = self.bank.update(h_own, sample.t)
-        state, reason = self._next_state(sample.t, h_own)
-        x_ee = pose_vector(cfg.T_world_base @ terms.T_base_ee, self._x_ee)
-        self._x_ee = x_ee
-        x_od, xd_od, xdd_od = cfg.trajectory(sample.t - cfg.t_start)
+        t2 = pc()
+        st[1] = t2 - t1
+        own_ok = math.isfinite(float(h_own.sum()))
+        h_e = self.bank.update(h_own, t) if own_ok else self.bank.estimates
+        t3 = pc()
+        st[2] = t3 - t2
+        state, reason = self._next_state(t, own_ok)
+        t4 = pc()
+        st[3] = t4 - t3
+        x_od, xd_od, xdd_od = cfg.trajectory(t - cfg.t_start)
+        t5 = pc()
+        st[4] = t5 - t4
         if state is not State.RUNNING:
             self._filters_live = False
             cmd = self.clik.brake(dt, reason=reason).q_dot
-            zeros = np.zeros(6)
-            return self._result(state, reason, self._to_command(cmd, sample.q, dt), h_e, h_own, zeros, zeros,
-                                zeros, x_od, self.external.state.x if self.external.state.initialized else x_od,
-                                zeros, x_ee, x_ee, x_ee, t0)
-        warm = self._running_since is None or sample.t - self._running_since < cfg.warmup_s
-        if warm or not self._filters_live:
-            self._restart_filters(x_od, xd_od, xdd_od)   # the filters follow the desired motion
+            t6 = pc()
+            st[9] = t6 - t5
+            T_ee = self._measured_pose(terms)
+            x_ee = pose_vector(T_ee)
+            ext = self.external.state
+            x_or = ext.x if ext.initialized else x_od
+            out = self._result(state, reason, self._to_command(cmd, terms.q, dt), h_e, h_own, _ZEROS6, _ZEROS6,
+                               _ZEROS6, x_od, x_or, _ZEROS6, x_ee, x_ee, T_ee, t0)
+            st[10] = pc() - t6
+            return out
+        if self._first_running is None:
+            self._first_running = t
+        warm = t - self._first_running < cfg.warmup_s
+        if warm:
+            self._restart_filters(x_od, xd_od, xdd_od)  # the filters follow the desired motion
+        elif not self._filters_live:
+            self._resume_filters(x_od, xd_od, xdd_od)
         ext = self.external.state
         grasp = self._grasp(ext.x if ext.initialized else x_od)
-        h_o = grasp.object_wrench(h_e)                                             # eq 16
-        h_int = grasp.own_internal(h_e, cfg.robot_id)                              # eq 17
+        h_o = grasp.object_wrench(h_e)                                              # eq 16
+        h_int = grasp.own_internal(h_e, cfg.robot_id)                               # eq 17
+        t6 = pc()
+        st[5] = t6 - t5
         if warm:
-            x_or, xd_or, xdd_or, gamma = x_od, xd_od, xdd_od, np.zeros(6)
+            x_or, xd_or, xdd_or, gamma = x_od, xd_od, xdd_od, _ZEROS6
         else:
             x_or, xd_or, xdd_or = self.external.step(x_od, xd_od, xdd_od, h_o, dt)  # eq 18-19
             gamma = self.external.last_gamma_env_hat
-        x_di, xd_di, xdd_di = self.chains[cfg.robot_id].ee_motion(x_or, xd_or, xdd_or, self._phi_ee)  # eq 10
+        t7 = pc()
+        st[6] = t7 - t6
+        x_di, xd_di, xdd_di = self.chain.ee_motion(x_or, xd_or, xdd_or, self._phi_ee)  # eq 10
         self._phi_ee = x_di[3:].copy()
+        t8 = pc()
+        st[7] = t8 - t7
         if warm:
             x_ri, xd_ri = x_di, xd_di
         else:
             x_ri, xd_ri, _ = self.internal.step(x_di, xd_di, xdd_di, h_int, dt, cfg.internal_wrench_desired)  # eq 20
+        t9 = pc()
+        st[8] = t9 - t8
         T_base_ref, twist_base = self.base.twist_motion_to_base(x_ri, xd_ri)
-        clik = self.clik.step_terms(terms, T_base_ref, twist_base, dt)
-        return self._result(state, reason, self._to_command(clik.q_dot, sample.q, dt), h_e, h_own, h_o, gamma,
-                            h_int, x_od, x_or, xd_or, x_di, x_ri, x_ee, t0)
+        q_dot = self.clik.step_terms(terms, T_base_ref, twist_base, dt).q_dot
+        t10 = pc()
+        st[9] = t10 - t9
+        out = self._result(state, reason, self._to_command(q_dot, terms.q, dt), h_e, h_own, h_o, gamma,
+                           h_int, x_od, x_or, xd_or, x_di, x_ri, self._measured_pose(terms), t0)
+        st[10] = pc() - t10
+        return out
+
+    def hold(self, reason: str, q: np.ndarray | None = None) -> TickResult:
+        """Tick on an invalid own sample: HOLD and the braking command; nothing else is updated.
+
+        Args:
+            reason: why (reported in the status).
+            q: (n,) [rad] the sample's joint positions if they are valid (an ESTUN arm without a
+                set-point yet then holds them); ``None`` otherwise.
+
+        Returns:
+            The result; its ``command`` is ``None`` on an ESTUN arm that has no set-point yet and no
+            valid ``q`` (nothing safe to send).
+        """
+        t0 = time.perf_counter()
+        self.stage_s = [0.0] * len(STAGES)
+        self.counters["invalid_inputs"] += 1
+        dt = self.config.dt
+        self.state, self.reason = State.HOLD, reason
+        self._filters_live = False
+        cmd = self.clik.brake(dt, reason=reason).q_dot
+        if self.config.hardware == "estun_ethercat" and self._setpoint is None and q is None:
+            command = None
+        else:
+            command = self._to_command(cmd, q, dt)
+        bank = self.bank.estimates
+        x = pose_vector(self._T_world_ee)  # the references are unknown: the last measured pose
+        return self._result(State.HOLD, reason, command, bank, bank[self.config.robot_id], _ZEROS6, _ZEROS6,
+                            _ZEROS6, x, x, _ZEROS6, x, x, self._T_world_ee, t0)
 
     # ----------------------------------------------------------------------------- parts
-    def _own_wrench(self, terms, sample: ArmSample) -> np.ndarray:
+    def _own_wrench(self, terms: RobotTerms, sample: ArmSample) -> np.ndarray:
         """h_i (6,) [N, N m], wrench of the own end effector on the object, world, about p_i."""
         if self.observer is not None:
             return np.array(self.observer.update_from_terms(terms, sample.tau, sample.t).h_world)
-        R_world_ee = self._R_wb @ terms.T_base_ee[:3, :3]
-        R_world_sensor = self.ft.sensor_rotation(R_world_ee)
-        if sample.wrist is None:
-            return np.zeros(6)
+        if sample.wrist is None:  # no new reading: hold the last one (HOLD if silent too long)
+            self.counters["wrist_missing"] += 1
+            return self._h_wrist
+        self._last_wrist_t = float(sample.t)
+        R_world_sensor = self.ft.sensor_rotation(self._R_wb @ terms.T_base_ee[:3, :3])
         if not self.ft.calibrated:
             self.ft.add_bias_sample(sample.wrist, R_world_sensor)
-            return np.zeros(6)
-        return self.ft.process(sample.wrist, R_world_sensor)
+            return self._h_wrist
+        h = np.array(self.ft.process(sample.wrist, R_world_sensor))
+        h.setflags(write=False)
+        self._h_wrist = h
+        return h
 
     def _grasp(self, x_o: np.ndarray) -> Grasp:
         """Grasp matrix (eq 4-5) on the virtual sticks r_k = R_o p_obj_ee_k of the object pose x_o."""
-        r = self._p_obj_ee @ rpy_to_matrix(x_o[3:]).T
-        return Grasp(r)
+        return Grasp(self._p_obj_ee @ rpy_to_matrix(x_o[3:]).T)
 
-    def _next_state(self, t: float, h_own: np.ndarray) -> tuple[State, str]:
+    def _measured_pose(self, terms: RobotTerms) -> np.ndarray:
+        """T_world_ee (4, 4) by forward kinematics and the nominal base (read-only)."""
+        T = self.config.T_world_base @ terms.T_base_ee
+        T.setflags(write=False)
+        self._T_world_ee = T
+        return T
+
+    def _next_state(self, t: float, own_ok: bool) -> tuple[State, str]:
         """WAITING -> RUNNING -> HOLD / FAULT (module docstring)."""
         previous = self.state
-        missing = [j for j in self.config.in_neighbours if j not in self._heard]
-        staleness = self.bank.staleness(t)
+        cfg = self.config
+        missing = [j for j in self._in_neighbours if j not in self._heard]
         if not self._arm_ok:
             state, reason = State.FAULT, f"arm error: {self._arm_text}" if self._arm_text else "arm error"
         elif missing:
             state, reason = State.WAITING, "waiting for robots " + ", ".join(map(str, missing))
         elif self.ft is not None and not self.ft.calibrated:
             state, reason = State.WAITING, f"estimating the F/T bias ({self.ft.samples_collected} samples)"
-        elif not np.all(np.isfinite(h_own)):
+        elif not own_ok:
             state, reason = State.HOLD, "own wrench estimate is not finite"
-        elif staleness.stale:
-            ages = ", ".join(f"robot {j}: {staleness.ages[j] * 1e3:.1f} ms" for j in staleness.stale)
-            state, reason = State.HOLD, f"stale in-neighbours ({ages} > {self.config.stale_timeout_s * 1e3:.0f} ms)"
-            if previous is not State.HOLD:
-                self.counters["stale_events"] += 1
+        elif self.ft is not None and (self._last_wrist_t is None or t - self._last_wrist_t > cfg.stale_timeout_s):
+            age = math.inf if self._last_wrist_t is None else t - self._last_wrist_t
+            state, reason = State.HOLD, f"no wrist F/T reading for {age * 1e3:.1f} ms"
         else:
-            state, reason = State.RUNNING, ""
-        if state is State.RUNNING and previous is not State.RUNNING:
-            self._running_since = t
+            staleness = self.bank.staleness(t)
+            if staleness.stale:
+                ages = ", ".join(f"robot {j}: {staleness.ages[j] * 1e3:.1f} ms" for j in staleness.stale)
+                state, reason = State.HOLD, f"stale in-neighbours ({ages} > {cfg.stale_timeout_s * 1e3:.0f} ms)"
+                if previous is not State.HOLD or not self.reason.startswith("stale"):
+                    self.counters["stale_events"] += 1
+            else:
+                state, reason = State.RUNNING, ""
         self.state, self.reason = state, reason
         return state, reason
 
-    def hold(self, sample: ArmSample, reason: str) -> TickResult:
-        """Tick on an invalid own sample: HOLD, braking command, nothing else updated."""
-        t0 = time.perf_counter()
-        self.counters["invalid_inputs"] += 1
-        dt = self.config.dt
-        self.state, self.reason = State.HOLD, reason
-        self._filters_live = False
-        cmd = self.clik.brake(dt, reason=reason).q_dot
-        zeros = np.zeros(6)
-        q = self._setpoint if self._setpoint is not None else np.zeros(self.model.n)
-        return self._result(State.HOLD, reason, self._to_command(cmd, q, dt), self.bank.estimates, zeros,
-                            zeros, zeros, zeros, zeros, zeros, zeros, zeros, zeros, zeros, t0)
-
     def _restart_filters(self, x_od: np.ndarray, xd_od: np.ndarray, xdd_od: np.ndarray) -> None:
-        """(Re)start both filters at zero error on the desired motion (warm-up, or after HOLD/FAULT)."""
+        """(Re)start both filters at zero error on the desired motion (warm-up)."""
         self.external.reset(x_od, xd_od, xdd_od)
-        x_di, xd_di, xdd_di = self.chains[self.config.robot_id].ee_motion(x_od, xd_od, xdd_od, self._phi_ee)
+        x_di, xd_di, xdd_di = self.chain.ee_motion(x_od, xd_od, xdd_od, self._phi_ee)
         self.internal.reset(x_di, xd_di, xdd_di)
         self._filters_live = True
 
-    def _to_command(self, q_dot: np.ndarray, q: np.ndarray, dt: float) -> np.ndarray:
+    def _resume_filters(self, x_od: np.ndarray, xd_od: np.ndarray, xdd_od: np.ndarray) -> None:
+        """After HOLD / FAULT: restart each filter from its last reference, at rest (module docstring)."""
+        ext, inn = self.external.state, self.internal.state
+        if ext.initialized and inn.initialized and np.all(np.isfinite(ext.x)) and np.all(np.isfinite(inn.x)):
+            self.external.reset(ext.x)
+            self.internal.reset(inn.x)
+            self._filters_live = True
+        else:
+            self._restart_filters(x_od, xd_od, xdd_od)
+
+    def _to_command(self, q_dot: np.ndarray, q: np.ndarray | None, dt: float) -> np.ndarray:
         """Joint velocities (FCI) or integrated absolute set-points (CiA 402 CSP) [rad/s | rad]."""
+        if not math.isfinite(float(np.sum(q_dot))):  # defence in depth: CLIK never returns NaN
+            q_dot = np.zeros(self.model.n)
         if self.config.hardware == "panda_fci":
-            return np.asarray(q_dot, dtype=float)
+            return np.array(q_dot, dtype=float)
         if self._setpoint is None:
             self._setpoint = np.array(q, dtype=float)
         self._setpoint = self._setpoint + np.asarray(q_dot) * dt
         return self._setpoint.copy()
 
-    def _result(self, state: State, reason: str, command: np.ndarray, h_e: np.ndarray, h_own: np.ndarray,
+    def _result(self, state: State, reason: str, command: np.ndarray | None, h_e: np.ndarray, h_own: np.ndarray,
                 h_o: np.ndarray, gamma: np.ndarray, h_int: np.ndarray, x_od: np.ndarray, x_or: np.ndarray,
-                xd_or: np.ndarray, x_di: np.ndarray, x_ri: np.ndarray, x_ee: np.ndarray, t0: float) -> TickResult:
-        if not np.all(np.isfinite(command)):  # defence in depth: CLIK never returns NaN
-            command = np.zeros_like(command) if self.config.hardware == "panda_fci" else self._setpoint.copy()
-        return TickResult(state, reason, command, np.array(h_e), np.asarray(h_own), np.asarray(h_o),
-                          np.asarray(gamma), np.asarray(h_int), np.asarray(x_od), np.asarray(x_or),
-                          np.asarray(xd_or), np.asarray(x_di), np.asarray(x_ri), np.asarray(x_ee),
-                          time.perf_counter() - t0)
-
+                xd_or: np.ndarray, x_di: np.ndarray, x_ri: np.ndarray, T_ee: np.ndarray, t0: float) -> TickResult:
+        return TickResult(state, reason, command, h_e, h_own, h_o, gamma, h_int, x_od, x_or, xd_or, x_di, x_ri,
+                          T_ee, time.perf_counter() - t0)

@@ -12,28 +12,48 @@ with explicit QoS, and the tick. Topics (coop_estimator.topics):
 * out: ``/robot_k/joint_command`` (one per arm sample, seq echoed), ``/robot_k/wrench_bank``
   (every tick), ``/robot_k/controller_status`` (every ``status.divisor`` ticks and on a state change).
 
-Synchronization: the in-neighbours' banks go through a message_filters synchronizer
-(``sync.policy`` exact -> TimeSynchronizer, approximate -> ApproximateTimeSynchronizer with
-``sync.slop_s``; ``sync.implementation`` picks ROS' package when importable or coop's own). The
-tick is triggered by the own arm sample of control instant t_k and merges the newest synchronized
-set. In ``control.mode: lockstep`` the tick waits until the set of the PREVIOUS control instant
+Inputs are checked on arrival. A bank whose sender id is unknown, is not the topic's robot or not
+an in-neighbour, whose team size or length is wrong, that holds NaN/inf, or whose stamp goes
+backwards (or lies more than the staleness timeout ahead of the own arm) is dropped and counted
+by reason, with a rate-limited log line; so is an arm sample with a foreign robot id or a stamp
+that does not advance, and a wrist reading with NaN or a stamp going backwards. The count is
+``ControllerStatus.invalid_messages``. An arm sample of the wrong size or with NaN is answered: the
+controller goes to HOLD for that tick and brakes. An exception of the math (CoopError, LinAlgError)
+does the same, so nothing an input can contain stops the node.
+
+Synchronization: the valid banks go through a message_filters synchronizer (``sync.policy``
+exact -> TimeSynchronizer, approximate -> ApproximateTimeSynchronizer with ``sync.slop_s``;
+``sync.implementation`` picks ROS' package when importable or coop's own), fed by one
+``SimpleFilter`` per in-neighbour after the checks above. The synchronized sets are kept by stamp;
+the tick of control instant t_k merges the newest set stamped before t_k. In
+``control.mode: lockstep`` the tick first waits until the set of the PREVIOUS control instant
 t_{k-1} has arrived (each bank of t_{k-1} was published before its robot answered t_{k-1}, so it
 exists; DDS only does not order it against the arm sample): the run is then deterministic. A tick
-waits at most ``control.lockstep_wait_s`` of wall time, so a dead neighbour cannot freeze it (its
-age then grows and the robot goes to HOLD). In realtime mode the tick never waits, and when
-several arm samples queued up only the newest is used (the others count as missed cycles).
+waits at most ``control.lockstep_wait_s`` of wall time; after such a timeout the node stops
+waiting until the banks catch up again, so a dead neighbour does not slow it down further (its
+age grows and the robot goes to HOLD). In realtime mode the tick never waits, and when several arm
+samples queued up only the newest is used (the others count as missed cycles). On an ESTUN arm the
+wrist reading of a cycle is published by the bridge after that cycle's command, so the tick at t_k
+uses the newest reading stamped before t_k (lockstep: the one of t_{k-1}, waited for like the banks).
 
-Bad input never stops the node: an arm sample with wrong sizes or NaN sends it to HOLD for that
-tick; a bank with NaN, a wrong size, an unknown or non-neighbour sender or a stamp going backwards
-is dropped and counted (``ControllerStatus.invalid_messages``), with a rate-limited log line.
-The command is always finite and within the arm's limits (CLIK's guarantee, re-checked here).
+Publication order: in lockstep the bank goes out before the command (a neighbour's next tick waits
+for the bank, the bridge's next step for the command); in realtime the command goes first (it has
+the 1 ms deadline). The command is always finite and within the arm's limits (CLIK's guarantee,
+re-checked here: velocity limits for FCI, position limits for CSP set-points).
+
+With ``stats_file`` set, the node writes at exit the wall time of every stage of its loop (the
+controller's stages, merging, publishing, message take/deserialization, callbacks including the
+synchronizer, housekeeping, idle wait) as mean / median / p99 / max in microseconds.
 """
 
 from __future__ import annotations
 
+import json
+import math
 import signal
 import sys
 import time
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -42,15 +62,15 @@ from coop_msgs.msg import ArmState, ArmStatus, ControllerStatus, JointCommand, W
 from geometry_msgs.msg import WrenchStamped
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
-from rclpy.signals import SignalHandlerOptions
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.signals import SignalHandlerOptions
 
 from coop_admittance import messages as m
-from coop_admittance.controller import ArmSample, CooperativeController, State, TickResult
+from coop_admittance.controller import STAGES, ArmSample, CooperativeController, State, TickResult
 from coop_admittance.robot_params import SPECS, NodeOptions, build
 from coop_estimator import topics
 from coop_estimator.consensus import ConsensusInputError
-from coop_estimator.errors import CoopError
+from coop_estimator.errors import ConfigurationError, CoopError
 from coop_estimator.hot_loop import HotLoop
 from coop_estimator.message_filters import load_message_filters
 from coop_estimator.ros_params import declare_and_read, help_text
@@ -67,6 +87,111 @@ STATUS_OUT_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100, reliabil
 SUMMARY = ("One robot of a cooperative team (seed 001): momentum observer / wrist F/T, consensus bank "
            "over the in-neighbours, external and internal admittance, CLIK; joint commands to its arm.")
 
+#: Why an input was dropped (keys of the ``invalid`` counts in the stats file).
+INVALID_REASONS = ("bank_unknown_sender", "bank_not_in_neighbour", "bank_sender_mismatch", "bank_team_size",
+                   "bank_wrong_size", "bank_non_finite", "bank_stamp_backwards", "bank_stamp_future",
+                   "arm_robot_id", "arm_stamp_backwards", "arm_wrong_size", "arm_non_finite",
+                   "wrist_non_finite", "wrist_stamp_backwards")
+#: Node stages recorded per tick (after the controller's STAGES) in the stats file.
+NODE_STAGES = ("merge", "tick", "publish_first", "publish_second", "status", "response", "take", "callbacks",
+               "sync", "housekeeping", "wait")
+#: Parameters rclpy itself may be given besides the node's own.
+_FOREIGN_PARAMETERS = ("use_sim_time",)
+#: Wall time between two housekeeping passes (parameter services) [s].
+HOUSEKEEPING_PERIOD_S = 0.05
+#: Synchronized sets kept at most (older ones are dropped).
+_MAX_SETS = 64
+#: Longest idle wait of one loop iteration [s] (how fast a stop request is seen).
+_IDLE_WAIT_S = 0.005
+
+
+class LoopStats:
+    """Wall-time accounting of the node loop (sums between ticks; per-tick rows if recording).
+
+    Args:
+        record: keep one row per tick (controller STAGES then NODE_STAGES) for percentiles.
+        capacity: most rows kept (the rest are counted, not stored).
+    """
+
+    def __init__(self, record: bool, capacity: int = 200_000) -> None:
+        self.record = record
+        self.columns = STAGES + NODE_STAGES
+        self.rows = np.zeros((capacity if record else 0, len(self.columns)))
+        self.n = 0
+        self.pending = dict.fromkeys(("take", "callbacks", "sync", "housekeeping", "wait"), 0.0)
+        self.messages = 0
+        self.t_first: float | None = None
+        self.t_last: float | None = None
+
+    def add(self, name: str, seconds: float) -> None:
+        self.pending[name] += seconds
+
+    def tick(self, stage_s: list[float], node: dict[str, float]) -> None:
+        """Close one tick: its controller stages, its node stages and the loop sums since the last."""
+        now = time.monotonic()
+        if self.t_first is None:
+            self.t_first = now
+        self.t_last = now
+        if self.record and self.n < self.rows.shape[0]:
+            row = self.rows[self.n]
+            row[:len(STAGES)] = stage_s
+            base = len(STAGES)
+            for i, name in enumerate(NODE_STAGES):
+                row[base + i] = node.get(name, self.pending.get(name, 0.0))
+        for key in self.pending:
+            self.pending[key] = 0.0
+        self.n += 1
+
+    def summary(self) -> dict[str, Any]:
+        """Per-stage statistics [us] over the recorded ticks (the first 10 % dropped as warm-up)."""
+        rows = self.rows[:min(self.n, self.rows.shape[0])]
+        rows = rows[len(rows) // 10:]
+        out: dict[str, Any] = {}
+        if len(rows):
+            for i, name in enumerate(self.columns):
+                col = rows[:, i] * 1e6
+                out[name] = {"mean": float(col.mean()), "median": float(np.median(col)),
+                             "p99": float(np.percentile(col, 99)), "max": float(col.max())}
+        return out
+
+
+class _TimedHotLoop(HotLoop):
+    """:class:`HotLoop` that books the time spent taking (deserializing) messages and in callbacks."""
+
+    def __init__(self, node: Any, subscriptions: list, executor: Any, stats: LoopStats) -> None:
+        super().__init__(node, subscriptions, _TimedExecutor(executor, stats), HOUSEKEEPING_PERIOD_S)
+        self._stats = stats
+
+    def _drain(self, sub: Any) -> int:  # type: ignore[override]
+        pc = time.perf_counter
+        stats = self._stats
+        handle, msg_type, raw, callback = sub.handle, sub.msg_type, sub.raw, sub.callback
+        n = 0
+        while True:
+            a = pc()
+            taken = handle.take_message(msg_type, raw)
+            b = pc()
+            stats.pending["take"] += b - a
+            if taken is None:
+                stats.messages += n
+                return n
+            callback(taken[0])
+            stats.pending["callbacks"] += pc() - b
+            n += 1
+
+
+class _TimedExecutor:
+    """An executor whose ``spin_once`` time is booked as housekeeping."""
+
+    def __init__(self, executor: Any, stats: LoopStats) -> None:
+        self._executor = executor
+        self._stats = stats
+
+    def spin_once(self, timeout_sec: float) -> None:
+        t0 = time.perf_counter()
+        self._executor.spin_once(timeout_sec=timeout_sec)
+        self._stats.pending["housekeeping"] += time.perf_counter() - t0
+
 
 class RobotNode(Node):
     """ROS shell of one robot's controller (module docstring)."""
@@ -74,170 +199,317 @@ class RobotNode(Node):
     def __init__(self, **kwargs: Any) -> None:
         super().__init__("robot", **kwargs)
         values = declare_and_read(self, SPECS)
+        self._reject_unknown_parameters()
         config, options = build(values)
         self.options: NodeOptions = options
         self.controller = CooperativeController(config)
         k = options.robot_id
         self.k = k
-        self.n_joints = self.controller.model.n
         self.team = options.team_size
-        self._mode = JointCommand.MODE_VELOCITY if options.hardware == "panda_fci" else JointCommand.MODE_POSITION
-        self._period_ns = int(round(options.period_s * 1e9))
+        self.n_joints = self.controller.model.n
+        self.in_neighbours = options.in_neighbours
+        self._estun = options.hardware == "estun_ethercat"
+        self._lockstep = options.mode == "lockstep"
+        limits = self.controller.model.limits
+        self._v_max = np.array(limits.velocity)
+        self._q_lo, self._q_hi = np.array(limits.position_lower), np.array(limits.position_upper)
+        self._wait_s = options.lockstep_wait_s
+        self._future_ns = int(round(options.stale_timeout_s * 1e9))
+        self.stats = LoopStats(record=bool(options.stats_file))
+        # publishers, with pre-allocated messages (publish() serializes at once, so reuse is safe)
         self.cmd_pub = self.create_publisher(JointCommand, topics.joint_command(k), STREAM_QOS)
         self.bank_pub = self.create_publisher(WrenchBank, topics.wrench_bank(k), STREAM_QOS)
         self.status_pub = self.create_publisher(ControllerStatus, topics.controller_status(k), STATUS_OUT_QOS)
-        hot = [self.create_subscription(ArmState, topics.arm_state(k), self._on_arm_state, STREAM_QOS)]
-        if options.hardware == "estun_ethercat":
+        self._cmd = JointCommand()
+        self._cmd.header.frame_id = topics.base_frame(k)
+        self._cmd.robot_id = k
+        self._cmd.mode = JointCommand.MODE_POSITION if self._estun else JointCommand.MODE_VELOCITY
+        self._bank = WrenchBank()
+        self._bank.header.frame_id = topics.WORLD_FRAME
+        self._bank.sender_id = k
+        self._bank.team_size = self.team
+        # subscriptions: own arm, arm status, wrist sensor, and the in-neighbours' banks only
+        hot = [self.create_subscription(ArmState, topics.arm_state(k), self._on_arm_state, STREAM_QOS),
+               self.create_subscription(ArmStatus, topics.arm_status(k), self._on_arm_status, STATUS_IN_QOS)]
+        if self._estun:
             hot.append(self.create_subscription(WrenchStamped, topics.wrist_wrench(k), self._on_wrist, STREAM_QOS))
-        self.create_subscription(ArmStatus, topics.arm_status(k), self._on_arm_status, STATUS_IN_QOS)
         mf = load_message_filters(options.sync_implementation)
-        self._mf_subs = [mf.Subscriber(self, WrenchBank, topics.wrench_bank(j), qos_profile=STREAM_QOS)
-                         for j in options.in_neighbours]
+        self._sources = {j: mf.SimpleFilter() for j in self.in_neighbours}
+        for j in self.in_neighbours:
+            hot.append(self.create_subscription(WrenchBank, topics.wrench_bank(j),
+                                                lambda msg, j=j: self._on_bank(j, msg), STREAM_QOS))
+        inputs = [self._sources[j] for j in self.in_neighbours]
         if options.sync_policy == "exact":
-            self.sync = mf.TimeSynchronizer(self._mf_subs, options.sync_queue_size)
+            self.sync = mf.TimeSynchronizer(inputs, options.sync_queue_size)
         else:
-            self.sync = mf.ApproximateTimeSynchronizer(self._mf_subs, options.sync_queue_size, options.sync_slop_s)
+            self.sync = mf.ApproximateTimeSynchronizer(inputs, options.sync_queue_size, options.sync_slop_s)
         self.sync.registerCallback(self._on_banks)
-        hot += [s.sub for s in self._mf_subs]
         self.executor_ = SingleThreadedExecutor(context=self.context)
         self.executor_.add_node(self)
-        self.loop = HotLoop(self, hot, self.executor_)
-        # tick bookkeeping
+        self.loop = _TimedHotLoop(self, hot, self.executor_, self.stats)
+        # bookkeeping
         self._pending: ArmState | None = None
+        self._pending_ns = 0
         self._pending_since = 0.0
+        self._last_arm_ns: int | None = None
+        self._bank_ns = {j: -1 for j in self.in_neighbours}        # last accepted stamp per neighbour
+        self._sets: dict[int, tuple] = {}                          # synchronized sets by stamp
+        self._newest_set_ns = -1
+        self._merged_ns = -1
+        self._gate_lost = False
         self._wrist: dict[int, np.ndarray] = {}
-        self._synced_ns = -1
-        self._neighbour_seq = {j: 0 for j in options.in_neighbours}
+        self._wrist_last_ns = -1
+        self._wrist_used_ns = -1
+        self._neighbour_seq = dict.fromkeys(self.in_neighbours, 0)
         self._prev_tick_ns: int | None = None
         self._prev_tick_wall: float | None = None
         self._seq = 0
         self._ticks = 0
         self._last_state: State | None = None
-        self.counters = {"dropped_messages": 0, "invalid_messages": 0, "missed_cycles": 0}
+        self.invalid = dict.fromkeys(INVALID_REASONS, 0)
+        self.counters = {"invalid_messages": 0, "missed_cycles": 0, "lockstep_timeouts": 0, "controller_errors": 0,
+                         "unanswered_samples": 0, "command_clipped": 0}
         self._last_log = 0.0
+        self._t_start = time.monotonic()
         self.get_logger().info(
-            f"robot {k}/{self.team}: {options.hardware}, in-neighbours {list(options.in_neighbours)}, "
+            f"robot {k}/{self.team}: {options.hardware}, in-neighbours {list(self.in_neighbours)}, "
             f"{options.mode}, sync {options.sync_policy} ({type(self.sync).__module__})")
+
+    def _reject_unknown_parameters(self) -> None:
+        """A parameter given to the node that it does not declare is a typo: stop at start."""
+        known = {s.name for s in SPECS} | set(_FOREIGN_PARAMETERS)
+        for name, param in getattr(self, "_parameter_overrides", {}).items():
+            if name not in known and not name.startswith("qos_overrides."):
+                raise ConfigurationError(name, getattr(param, "value", None),
+                                         "no such parameter (see `ros2 run coop_admittance robot_node --help`)")
 
     # ----------------------------------------------------------------------------- callbacks
     def _on_arm_state(self, msg: ArmState) -> None:
+        t_ns = m.stamp_ns(msg.header.stamp)
+        if msg.robot_id != self.k:
+            self._invalid("arm_robot_id", f"arm_state with robot_id {msg.robot_id} on robot {self.k}'s topic")
+            return
+        if self._last_arm_ns is not None and t_ns <= self._last_arm_ns:
+            self._invalid("arm_stamp_backwards", f"arm_state stamp {t_ns * 1e-9:.6f} s not after "
+                                                 f"{self._last_arm_ns * 1e-9:.6f} s")
+            return
         if self._pending is not None:
             self.counters["missed_cycles"] += 1  # realtime: an older sample never got its tick
-        self._pending = msg
-        self._pending_since = time.monotonic()
+        self._pending, self._pending_ns, self._pending_since = msg, t_ns, time.monotonic()
+        self._last_arm_ns = t_ns
 
     def _on_wrist(self, msg: WrenchStamped) -> None:
-        self._wrist[m.stamp_ns(msg.header.stamp)] = m.wrench_array(msg.wrench)
+        t_ns = m.stamp_ns(msg.header.stamp)
+        h = m.wrench_array(msg.wrench)
+        if not math.isfinite(float(h.sum())):
+            self._invalid("wrist_non_finite", "wrist_wrench with NaN or inf")
+            return
+        if t_ns <= self._wrist_last_ns:
+            self._invalid("wrist_stamp_backwards", f"wrist_wrench stamp {t_ns * 1e-9:.6f} s not after "
+                                                   f"{self._wrist_last_ns * 1e-9:.6f} s")
+            return
+        self._wrist_last_ns = t_ns
+        self._wrist[t_ns] = h
         if len(self._wrist) > 16:
             del self._wrist[min(self._wrist)]
 
     def _on_arm_status(self, msg: ArmStatus) -> None:
         self.controller.set_arm_status(msg.code == ArmStatus.OK, msg.text)
 
+    def _on_bank(self, j: int, msg: WrenchBank) -> None:
+        """A bank on in-neighbour j's topic: checked, then handed to the synchronizer."""
+        problem = self._bank_problem(j, msg)
+        if problem is not None:
+            self._invalid(problem[0], f"bank on robot {j}'s topic dropped: {problem[1]}")
+            return
+        self._bank_ns[j] = m.stamp_ns(msg.header.stamp)
+        t0 = time.perf_counter()
+        self._sources[j].signalMessage(msg)
+        self.stats.pending["sync"] += time.perf_counter() - t0
+
+    def _bank_problem(self, j: int, msg: WrenchBank) -> tuple[str, str] | None:
+        sender = msg.sender_id
+        if not 0 <= sender < self.team:
+            return "bank_unknown_sender", f"sender_id {sender} is not a robot of the team 0..{self.team - 1}"
+        if sender not in self.in_neighbours:
+            return "bank_not_in_neighbour", f"sender_id {sender} is not an in-neighbour {list(self.in_neighbours)}"
+        if sender != j:
+            return "bank_sender_mismatch", f"sender_id {sender}"
+        if msg.team_size != self.team:
+            return "bank_team_size", f"team_size {msg.team_size}, expected {self.team}"
+        values = msg.wrenches
+        if len(values) != 6 * self.team:
+            return "bank_wrong_size", f"{len(values)} wrench values, expected {6 * self.team}"
+        if not math.isfinite(sum(values)):  # NaN, or inf (inf - inf is NaN too)
+            return "bank_non_finite", "NaN or inf in the wrenches"
+        t_ns = m.stamp_ns(msg.header.stamp)
+        if t_ns < self._bank_ns[j]:
+            return "bank_stamp_backwards", f"stamp {t_ns * 1e-9:.6f} s < last {self._bank_ns[j] * 1e-9:.6f} s"
+        if self._last_arm_ns is not None and t_ns > self._last_arm_ns + self._future_ns:
+            return "bank_stamp_future", (f"stamp {t_ns * 1e-9:.6f} s ahead of the own arm "
+                                         f"({self._last_arm_ns * 1e-9:.6f} s) by more than the staleness timeout")
+        return None
+
     def _on_banks(self, *banks: WrenchBank) -> None:
         """A synchronized set: one bank per in-neighbour, in in_neighbours order."""
-        stamp = None
-        for j, msg in zip(self.options.in_neighbours, banks):
-            stamp = m.stamp_ns(msg.header.stamp)
-            problem = self._bank_problem(j, msg)
-            if problem:
-                self._invalid(f"bank from robot {j} dropped: {problem}")
-                continue
-            try:
-                self.controller.receive_bank(j, stamp * 1e-9, np.asarray(msg.wrenches, dtype=float).reshape(self.team, 6))
-            except ConsensusInputError as exc:
-                self._invalid(f"bank from robot {j} dropped: {exc}")
-                continue
-            self._neighbour_seq[j] = msg.seq
-        if stamp is not None:
-            self._synced_ns = max(self._synced_ns, stamp)
+        key = max(m.stamp_ns(b.header.stamp) for b in banks)
+        if key <= self._merged_ns:
+            return  # older than what a tick already merged (approximate sync, late message)
+        self._sets[key] = banks
+        if key > self._newest_set_ns:
+            self._newest_set_ns = key
+        if len(self._sets) > _MAX_SETS:
+            del self._sets[min(self._sets)]
 
-    def _bank_problem(self, j: int, msg: WrenchBank) -> str:
-        if msg.sender_id != j:
-            return f"sender_id {msg.sender_id} on robot {j}'s topic"
-        if msg.team_size != self.team:
-            return f"team_size {msg.team_size}, expected {self.team}"
-        if len(msg.wrenches) != 6 * self.team:
-            return f"{len(msg.wrenches)} wrench values, expected {6 * self.team}"
-        return ""
-
-    def _invalid(self, text: str) -> None:
+    def _invalid(self, reason: str, text: str) -> None:
+        self.invalid[reason] += 1
         self.counters["invalid_messages"] += 1
         now = time.monotonic()
         if now - self._last_log > 1.0:
             self._last_log = now
-            self.get_logger().warning(f"{text} ({self.counters['invalid_messages']} invalid so far)")
+            self.get_logger().warning(f"{text} ({self.counters['invalid_messages']} invalid inputs so far)")
 
     # ----------------------------------------------------------------------------- tick
     def ready_to_tick(self) -> bool:
         """A pending arm sample whose inputs are complete (lockstep) or any pending one (realtime)."""
-        msg = self._pending
-        if msg is None:
+        if self._pending is None:
             return False
-        if self.options.hardware == "estun_ethercat" and m.stamp_ns(msg.header.stamp) not in self._wrist:
-            if time.monotonic() - self._pending_since < self.options.lockstep_wait_s:
-                return False
-        if self.options.mode == "realtime" or self._prev_tick_ns is None:
+        prev = self._prev_tick_ns
+        if not self._lockstep or prev is None:
             return True
-        if self._synced_ns >= self._prev_tick_ns:
+        if self._gate_lost and self._newest_set_ns >= prev:
+            self._gate_lost = False  # the banks caught up: wait for them again
+        banks_in = self._gate_lost or self._newest_set_ns >= prev
+        wrist_in = not self._estun or self._wrist_last_ns >= prev
+        if banks_in and wrist_in:
             return True
-        return time.monotonic() - self._pending_since >= self.options.lockstep_wait_s
+        if time.monotonic() - self._pending_since >= self._wait_s:
+            self.counters["lockstep_timeouts"] += 1
+            self._gate_lost = self._gate_lost or not banks_in
+            missing = [] if banks_in else [f"banks of t = {prev * 1e-9:.3f} s"]
+            missing += [] if wrist_in else ["the wrist reading"]
+            self.get_logger().warning(f"lockstep: ticking t = {self._pending_ns * 1e-9:.3f} s without "
+                                      f"{' and '.join(missing)} after {self._wait_s:g} s")
+            return True
+        return False
+
+    def _merge(self, t_ns: int) -> None:
+        """Hand the newest synchronized set stamped before t_ns to the controller (once)."""
+        older = [s for s in self._sets if s < t_ns]
+        if not older:
+            return
+        key = max(older)
+        banks = self._sets[key]
+        for s in older:
+            del self._sets[s]
+        self._merged_ns = key
+        for j, msg in zip(self.in_neighbours, banks):
+            try:
+                self.controller.receive_bank(j, m.stamp_ns(msg.header.stamp) * 1e-9,
+                                             np.frombuffer(msg.wrenches, dtype=np.float64).reshape(self.team, 6))
+            except ConsensusInputError as exc:  # checked on arrival already: not expected
+                self._invalid(f"bank_{exc.reason}" if f"bank_{exc.reason}" in self.invalid else "bank_wrong_size",
+                              str(exc))
+                continue
+            self._neighbour_seq[j] = msg.seq
+
+    def _wrist_for(self, t_ns: int) -> np.ndarray | None:
+        """The newest wrist reading stamped in (last used, t_ns), or None."""
+        stamps = [s for s in self._wrist if self._wrist_used_ns < s < t_ns]
+        if not stamps:
+            return None
+        s = max(stamps)
+        self._wrist_used_ns = s
+        return self._wrist[s]
 
     def tick(self) -> None:
+        pc = time.perf_counter
+        t0 = pc()
         msg, self._pending = self._pending, None
-        t_ns = m.stamp_ns(msg.header.stamp)
+        t_ns = self._pending_ns
+        self._merge(t_ns)
+        t1 = pc()
         js = msg.joint_state
         n = self.n_joints
         q, qd, tau = (m.as_float_array(a, n) for a in (js.position, js.velocity, js.effort))
-        wrist = self._wrist.pop(t_ns, None)
-        problem = ""
-        if msg.robot_id != self.k:
-            problem = f"arm_state robot_id {msg.robot_id} on robot {self.k}'s topic"
-        elif q is None or qd is None or (tau is None and self.options.hardware == "panda_fci"):
-            problem = f"arm_state with {len(js.position)}/{len(js.velocity)}/{len(js.effort)} values, expected {n}"
-        elif not (np.all(np.isfinite(q)) and np.all(np.isfinite(qd)) and (tau is None or np.all(np.isfinite(tau)))):
-            problem = "arm_state with NaN or inf"
-        elif self._prev_tick_ns is not None and t_ns <= self._prev_tick_ns:
-            problem = f"arm_state stamp {t_ns * 1e-9:.6f} s not after the previous {self._prev_tick_ns * 1e-9:.6f} s"
-        if problem:
-            self._invalid(problem)
-            result = self.controller.hold(ArmSample(t_ns * 1e-9, msg.seq, np.zeros(n), np.zeros(n), np.zeros(n)),
-                                          problem)
+        wrist = self._wrist_for(t_ns) if self._estun else None
+        reason = text = ""
+        if q is None or qd is None or (tau is None and not self._estun):
+            reason = "arm_wrong_size"
+            text = f"arm_state with {len(js.position)}/{len(js.velocity)}/{len(js.effort)} values, expected {n}"
+        elif not (math.isfinite(float(q.sum()) + float(qd.sum())) and (tau is None or math.isfinite(float(tau.sum())))):
+            reason, text = "arm_non_finite", "arm_state with NaN or inf"
+        if reason:
+            self._invalid(reason, text)
+            q_ok = q if q is not None and math.isfinite(float(q.sum())) else None
+            result = self.controller.hold(text, q_ok)
         else:
-            if tau is None:
-                tau = np.zeros(n)
-            result = self.controller.tick(ArmSample(t_ns * 1e-9, msg.seq, q, qd, tau, wrist))
-            self._prev_tick_ns = t_ns
-        self._publish(msg, t_ns, result)
+            try:
+                result = self.controller.tick(ArmSample(t_ns * 1e-9, msg.seq, q, qd,
+                                                        tau if tau is not None else np.zeros(n), wrist))
+            except (CoopError, np.linalg.LinAlgError) as exc:
+                self.counters["controller_errors"] += 1
+                self.get_logger().error(f"controller error at t = {t_ns * 1e-9:.6f} s: {exc}")
+                result = self.controller.hold(f"controller error: {exc}", q)
+        self._prev_tick_ns = t_ns
+        t2 = pc()
+        self._publish(msg, result, {"merge": t1 - t0, "tick": t2 - t1}, t2)
 
-    def _publish(self, msg: ArmState, t_ns: int, r: TickResult) -> None:
+    def _command_values(self, r: TickResult) -> np.ndarray | None:
+        """The command, re-checked: finite and within the limits (clipped and counted otherwise)."""
+        cmd = r.command
+        if cmd is None:
+            return None
+        if self._estun:
+            if not np.all(np.isfinite(cmd)):
+                return None
+            safe = np.clip(cmd, self._q_lo, self._q_hi)
+        else:
+            safe = np.clip(np.nan_to_num(cmd, nan=0.0, posinf=0.0, neginf=0.0), -self._v_max, self._v_max)
+        if not np.array_equal(safe, cmd):
+            self.counters["command_clipped"] += 1
+        return safe
+
+    def _publish(self, msg: ArmState, r: TickResult, node_s: dict[str, float], t_start: float) -> None:
+        pc = time.perf_counter
         stamp = msg.header.stamp
-        cmd = JointCommand()
-        cmd.header.stamp = stamp
-        cmd.header.frame_id = topics.base_frame(self.k)
-        cmd.robot_id = self.k
-        cmd.seq = msg.seq
-        cmd.mode = self._mode
-        cmd.values = m.doubles(r.command)
-        self.cmd_pub.publish(cmd)
         self._seq += 1
-        bank = WrenchBank()
+        bank = self._bank
         bank.header.stamp = stamp
-        bank.header.frame_id = topics.WORLD_FRAME
-        bank.sender_id = self.k
         bank.seq = self._seq
-        bank.team_size = self.team
-        bank.wrenches = m.doubles(r.bank.ravel())
-        self.bank_pub.publish(bank)
+        bank.wrenches = m.doubles(r.bank)
+        values = self._command_values(r)
+        cmd = self._cmd
+        if values is not None:
+            cmd.header.stamp = stamp
+            cmd.seq = msg.seq
+            cmd.values = m.doubles(values)
+        else:
+            self.counters["unanswered_samples"] += 1
+        first, second = (bank, cmd) if self._lockstep else (cmd, bank)
+        t0 = pc()
+        if first is bank or values is not None:
+            (self.bank_pub if first is bank else self.cmd_pub).publish(first)
+        t1 = pc()
+        response = time.monotonic() - self._pending_since if first is cmd else 0.0
+        if second is bank or values is not None:
+            (self.bank_pub if second is bank else self.cmd_pub).publish(second)
+        t2 = pc()
+        if second is cmd:
+            response = time.monotonic() - self._pending_since
         now = time.monotonic()
         period = 0.0 if self._prev_tick_wall is None else now - self._prev_tick_wall
         self._prev_tick_wall = now
         self._ticks += 1
-        if self._ticks % self.options.status_divisor == 0 or r.state != self._last_state:
+        changed = r.state != self._last_state
+        if self._ticks % self.options.status_divisor == 0 or changed:
             self.status_pub.publish(self._status(stamp, r, period))
-        if r.state != self._last_state:
+        if changed:
             self.get_logger().info(f"state {r.state.name}" + (f": {r.reason}" if r.reason else ""))
         self._last_state = r.state
+        t3 = pc()
+        node_s.update(publish_first=t1 - t0, publish_second=t2 - t1, status=t3 - t2, response=response)
+        self.stats.tick(self.controller.stage_s, node_s)
 
     def _status(self, stamp: Any, r: TickResult, period: float) -> ControllerStatus:
         s = ControllerStatus()
@@ -262,27 +534,60 @@ class RobotNode(Node):
         s.compute_time = r.compute_s
         s.missed_cycles = self.counters["missed_cycles"]
         stats = self.sync.stats() if hasattr(self.sync, "stats") else None
-        s.dropped_messages = self.counters["dropped_messages"] + (stats.dropped_total if stats else 0)
+        s.dropped_messages = stats.dropped_total if stats else 0
         s.invalid_messages = self.counters["invalid_messages"]
         s.stale_events = self.controller.counters["stale_events"]
         ages = self.controller.bank.ages(m.stamp_ns(stamp) * 1e-9)
-        s.in_neighbours = list(self.options.in_neighbours)
-        s.neighbour_age = [float(min(ages.get(j, float("inf")), 1e9)) for j in self.options.in_neighbours]
-        s.neighbour_seq = [int(self._neighbour_seq[j]) for j in self.options.in_neighbours]
+        s.in_neighbours = list(self.in_neighbours)
+        s.neighbour_age = [float(min(ages.get(j, math.inf), 1e9)) for j in self.in_neighbours]
+        s.neighbour_seq = [int(self._neighbour_seq[j]) for j in self.in_neighbours]
         return s
 
     # ----------------------------------------------------------------------------- loop
     def spin(self, stop: list[bool]) -> None:
         """Serve the node until ``stop[0]`` is set or the context shuts down."""
+        pc = time.perf_counter
+        stats = self.stats
         while not stop[0] and self.context.ok():
-            self.loop.spin_once(0.005 if self._pending is None else 0.0005)
+            if self._pending is None:
+                timeout = _IDLE_WAIT_S
+            elif self._lockstep:  # waiting for the previous banks: wake up by the wait deadline at the latest
+                timeout = min(_IDLE_WAIT_S, max(0.0, self._pending_since + self._wait_s - time.monotonic()))
+            else:
+                timeout = 0.0
+            before = dict(stats.pending)
+            t0 = pc()
+            self.loop.spin_once(timeout)
+            busy = sum(stats.pending[k] - before[k] for k in ("take", "callbacks", "housekeeping"))
+            stats.pending["wait"] += max(0.0, pc() - t0 - busy)
             if self.ready_to_tick():
                 self.tick()
+
+    def report(self) -> dict[str, Any]:
+        """Counters and per-stage timing (the stats file)."""
+        st = self.stats
+        span = (st.t_last - st.t_first) if st.t_first is not None and st.t_last is not None else 0.0
+        sync_stats = self.sync.stats() if hasattr(self.sync, "stats") else None
+        return {"robot_id": self.k, "mode": self.options.mode, "hardware": self.options.hardware,
+                "in_neighbours": list(self.in_neighbours), "ticks": self._ticks,
+                "tick_rate_hz": (st.n - 1) / span if span > 0 else None,
+                "wall_time_s": time.monotonic() - self._t_start, "state": self._last_state.name if self._last_state
+                is not None else None, "counters": dict(self.counters), "invalid": dict(self.invalid),
+                "controller": dict(self.controller.counters),
+                "sync_dropped": sync_stats.dropped_total if sync_stats else None,
+                "messages_taken": st.messages, "stage_us": st.summary()}
+
+    def write_stats(self) -> None:
+        if self.options.stats_file:
+            path = Path(self.options.stats_file)
+            path.parent.mkdir(parents=True, exist_ok=True)
+            path.write_text(json.dumps(self.report(), indent=2))
 
 
 def main(argv: list[str] | None = None) -> int:
     argv = list(sys.argv if argv is None else argv)
-    if "-h" in argv[1:] or "--help" in argv[1:]:
+    user_args = argv[1:argv.index("--ros-args")] if "--ros-args" in argv else argv[1:]
+    if "-h" in user_args or "--help" in user_args:
         sys.stdout.write(help_text("coop_admittance robot_node", SUMMARY, SPECS))
         return 0
     stop = [False]
@@ -290,9 +595,9 @@ def main(argv: list[str] | None = None) -> int:
     def _request_stop(signum: int, frame: Any) -> None:
         stop[0] = True
 
-    rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
     signal.signal(signal.SIGINT, _request_stop)
     signal.signal(signal.SIGTERM, _request_stop)
+    rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
     node = None
     code = 0
     try:
@@ -305,6 +610,10 @@ def main(argv: list[str] | None = None) -> int:
         pass
     finally:
         if node is not None:
+            node.get_logger().info(f"stopped after {node._ticks} ticks")
+            node.write_stats()
+            node.executor_.remove_node(node)
+            node.executor_.shutdown(timeout_sec=0.0)
             node.destroy_node()
         rclpy.try_shutdown()
     return code

@@ -4,11 +4,19 @@ into a :class:`~coop_admittance.controller.ControllerConfig` plus the node's own
 Flat ROS parameters: nested data are flat arrays (e.g. ``grasps.xyz_rpy`` holds 6 numbers per
 robot, ``graph.edges`` 2 ids per edge). ``coop-experiment params SCENARIO`` writes a parameter
 file for every robot of a scenario, the way ``coop-experiment run`` starts them.
+
+Validation happens twice, both times naming the parameter: each value against its own
+:class:`ParamSpec` (type, bounds, length, choices), then :func:`build` checks the combinations
+(robot id < team size, a strongly connected graph, k0 * period * in-degree <= 1, K_O * period < 1,
+one observer gain or one per joint, ...) and re-raises any error of the math configurations under
+the parameter it came from.
 """
 
 from __future__ import annotations
 
+from contextlib import contextmanager
 from dataclasses import dataclass
+from typing import Iterator
 
 import numpy as np
 
@@ -136,7 +144,12 @@ SPECS: tuple[ParamSpec, ...] = (
     ParamSpec("trajectory.t_hold_end", "double", 3.0, "Still phase after the motion [s].", low=0.0),
     ParamSpec("trajectory.profile", "string", "septic", "Time law of the motion.", choices=("septic", "quintic")),
     ParamSpec("status.divisor", "int", 10, "Publish the ControllerStatus every this many ticks.", low=1, high=100000),
+    ParamSpec("stats_file", "string", "", "If set, a JSON file written at exit: counters, invalid inputs by "
+              "reason and the wall time of every stage of the loop (benchmark)."),
 )
+
+#: joints of each robot.model (for the per-joint observer gains)
+JOINTS = {"panda": 7, "ur10": 6}
 
 
 @dataclass(frozen=True)
@@ -155,65 +168,113 @@ class NodeOptions:
     sync_queue_size: int
     sync_implementation: str
     status_divisor: int
+    stale_timeout_s: float
+    stats_file: str
 
 
 def build(values: dict) -> tuple[ControllerConfig, NodeOptions]:
     """ControllerConfig and NodeOptions from validated parameter values (``declare_and_read``).
 
     Raises:
-        ConfigurationError: a combination of parameters that is invalid (the message names the
-            parameter), e.g. a robot id >= team_size or a graph that is not strongly connected.
+        ConfigurationError: a combination of parameters that is invalid; the message names the
+            parameter, the value and what was expected (e.g. a robot id >= team_size, a graph that
+            is not strongly connected, k0 above the convexity bound of the consensus step).
     """
     v = values
     n = v["team_size"]
     i = v["robot_id"]
     if i >= n:
         raise ConfigurationError("robot_id", i, f"an id < team_size = {n}")
-    graph = _graph(v["graph.topology"], v["graph.edges"], n)
+    with _parameters({"edges": "graph.edges", "topology": "graph.topology", "n": "team_size"}):
+        graph = _graph(v["graph.topology"], v["graph.edges"], n)
+    dt = v["control.period_s"]
+    in_degree = graph.in_degree(i)
+    if v["consensus.k0"] * dt * in_degree > 1.0 + 1e-9:
+        raise ConfigurationError("consensus.k0", v["consensus.k0"],
+                                 f"<= {1.0 / (dt * in_degree):g} 1/s (k0 * control.period_s * in-degree <= 1 for a "
+                                 f"convex consensus step; period {dt:g} s, robot {i} has {in_degree} in-neighbours)")
     grasps = v["grasps.xyz_rpy"]
     if len(grasps) != 6 * n:
         raise ConfigurationError("grasps.xyz_rpy", grasps, f"6 * team_size = {6 * n} numbers")
     T_obj_ee = tuple(transform_from_xyz_rpy(grasps[6 * k:6 * k + 3], grasps[6 * k + 3:6 * k + 6],
                                             f"grasps.xyz_rpy[robot {k}]") for k in range(n))
-    dt = v["control.period_s"]
     start = np.array(v["object.initial_xyz"] + v["object.initial_rpy"])
-    adaptive = (AdaptiveDampingConfig(sigma=v["adaptive.sigma"], lam=v["adaptive.lambda_s"])
-                if v["adaptive.enabled"] else None)
+    adaptive = None
+    if v["adaptive.enabled"]:
+        with _parameters({"sigma": "adaptive.sigma", "lam": "adaptive.lambda_s"}):
+            adaptive = AdaptiveDampingConfig(sigma=v["adaptive.sigma"], lam=v["adaptive.lambda_s"])
     hardware = v["robot.hardware"]
     observer = ft = None
     ft_bias = None
     if hardware == "panda_fci":
-        observer = MomentumObserverConfig(gain=np.array(v["observer.gain"]), dt_nominal=dt,
-                                          damping=v["observer.damping"])
+        gain = v["observer.gain"]
+        joints = JOINTS[v["robot.model"]]
+        if len(gain) not in (1, joints):
+            raise ConfigurationError("observer.gain", gain, f"one gain or {joints} (one per joint of "
+                                     f"robot.model = {v['robot.model']})")
+        if max(gain) * dt >= 1.0:
+            raise ConfigurationError("observer.gain", gain, f"every K_O < 1 / control.period_s = {1.0 / dt:g} 1/s")
+        with _parameters({"gain": "observer.gain", "damping": "observer.damping", "dt_nominal": "control.period_s"}):
+            observer = MomentumObserverConfig(gain=np.array(gain), dt_nominal=dt, damping=v["observer.damping"])
     else:
         s = v["ft.sensor_to_ee_xyz_rpy"]
-        ft = FTSensorConfig(tool_mass=v["ft.tool_mass"], tool_com=v["ft.tool_com"],
-                            T_sensor_ee=transform_from_xyz_rpy(s[:3], s[3:], "ft.sensor_to_ee_xyz_rpy"),
-                            bias_samples=max(1, v["ft.bias_samples"]))
+        with _parameters({"tool_mass": "ft.tool_mass", "tool_com": "ft.tool_com", "T_sensor_ee": "ft.sensor_to_ee_xyz_rpy",
+                          "bias_samples": "ft.bias_samples"}):
+            ft = FTSensorConfig(tool_mass=v["ft.tool_mass"], tool_com=v["ft.tool_com"],
+                                T_sensor_ee=transform_from_xyz_rpy(s[:3], s[3:], "ft.sensor_to_ee_xyz_rpy"),
+                                bias_samples=max(1, v["ft.bias_samples"]))
         ft_bias = np.array(v["ft.bias"]) if v["ft.bias_samples"] == 0 else None
-    config = ControllerConfig(
-        robot_id=i, graph=graph, model=v["robot.model"], hardware=hardware, dt=dt,
-        T_world_base=transform_from_xyz_rpy(v["robot.base_xyz"], v["robot.base_rpy"], "robot.base"),
-        obj=_object(v), T_obj_ee=T_obj_ee, trajectory=_trajectory(v, start),
-        t_start=v["trajectory.start_time_s"], k0=v["consensus.k0"],
-        stale_timeout_s=v["consensus.stale_timeout_s"], observer=observer, ft=ft, ft_bias=ft_bias,
-        external=ExternalAdmittanceConfig(A=v["external.A"], D=v["external.D"], K=v["external.K"],
-                                          deadzone=v["external.deadzone"], enabled=v["external.enabled"]),
-        internal=InternalAdmittanceConfig(M=v["internal.M"], D=v["internal.D"], K=v["internal.K"],
-                                          deadzone=v["internal.deadzone"], enabled=v["internal.enabled"]),
-        adaptive=adaptive,
-        internal_wrench_desired=(np.array(v["internal.desired_wrench"])
-                                 if any(v["internal.desired_wrench"]) else None),
-        clik=ClikConfig(kp=np.array(v["clik.kp"]), eps=v["clik.eps"], damping_max=v["clik.damping_max"],
-                        k_null=v["clik.k_null"], position_margin=v["clik.position_margin"]),
-        warmup_s=v["control.warmup_s"],
-    )
+    with _parameters({"mass": "object.mass", "size": "object.size", "radius": "object.size",
+                      "length": "object.size", "inner_radius": "object.size", "axis": "object.cylinder_axis"}):
+        obj = _object(v)
+    with _parameters({"start": "object.initial_xyz_rpy", **{k: f"trajectory.{k}" for k in (
+            "centre_direction", "axis", "radius", "sweep", "rotation", "t_hold_start", "duration", "t_hold_end",
+            "profile")}}):
+        trajectory = _trajectory(v, start)
+    with _parameters({k: f"external.{k}" for k in ("A", "D", "K", "deadzone")}):
+        external = ExternalAdmittanceConfig(A=v["external.A"], D=v["external.D"], K=v["external.K"],
+                                            deadzone=v["external.deadzone"], enabled=v["external.enabled"])
+    with _parameters({k: f"internal.{k}" for k in ("M", "D", "K", "deadzone")}):
+        internal = InternalAdmittanceConfig(M=v["internal.M"], D=v["internal.D"], K=v["internal.K"],
+                                            deadzone=v["internal.deadzone"], enabled=v["internal.enabled"])
+    with _parameters({k: f"clik.{k}" for k in ("kp", "eps", "damping_max", "k_null", "position_margin")}):
+        clik = ClikConfig(kp=np.array(v["clik.kp"]), eps=v["clik.eps"], damping_max=v["clik.damping_max"],
+                          k_null=v["clik.k_null"], position_margin=v["clik.position_margin"])
+    with _parameters({"k0": "consensus.k0", "stale_timeout_s": "consensus.stale_timeout_s", "dt": "control.period_s",
+                      "warmup_s": "control.warmup_s", "t_start": "trajectory.start_time_s",
+                      "internal_wrench_desired": "internal.desired_wrench", "T_world_base": "robot.base"}):
+        config = ControllerConfig(
+            robot_id=i, graph=graph, model=v["robot.model"], hardware=hardware, dt=dt,
+            T_world_base=transform_from_xyz_rpy(v["robot.base_xyz"], v["robot.base_rpy"], "robot.base"),
+            obj=obj, T_obj_ee=T_obj_ee, trajectory=trajectory, t_start=v["trajectory.start_time_s"],
+            k0=v["consensus.k0"], stale_timeout_s=v["consensus.stale_timeout_s"], observer=observer, ft=ft,
+            ft_bias=ft_bias, external=external, internal=internal, adaptive=adaptive,
+            internal_wrench_desired=(np.array(v["internal.desired_wrench"])
+                                     if any(v["internal.desired_wrench"]) else None),
+            clik=clik, warmup_s=v["control.warmup_s"])
     options = NodeOptions(robot_id=i, team_size=n, in_neighbours=graph.in_neighbours(i), hardware=hardware,
                           period_s=dt, mode=v["control.mode"], lockstep_wait_s=v["control.lockstep_wait_s"],
                           sync_policy=v["sync.policy"], sync_slop_s=v["sync.slop_s"],
                           sync_queue_size=v["sync.queue_size"], sync_implementation=v["sync.implementation"],
-                          status_divisor=v["status.divisor"])
+                          status_divisor=v["status.divisor"], stale_timeout_s=v["consensus.stale_timeout_s"],
+                          stats_file=v["stats_file"])
     return config, options
+
+
+@contextmanager
+def _parameters(names: dict[str, str]) -> Iterator[None]:
+    """Re-raise a math configuration's ConfigurationError under the node parameter it came from.
+
+    ``names`` maps the configuration's field (e.g. ``"D"`` or ``"gain"``) to the parameter
+    (``"external.D"``); an index suffix is kept (``D[2]`` -> ``external.D[2]``).
+    """
+    try:
+        yield
+    except ConfigurationError as exc:
+        base = exc.field.split("[", 1)[0].split(".", 1)[0]
+        if base not in names:
+            raise
+        raise type(exc)(names[base] + exc.field[len(base):], exc.value, exc.expected) from exc
 
 
 def defaults() -> dict:
