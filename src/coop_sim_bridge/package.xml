@@ -13,11 +13,14 @@
   <exec_depend>geometry_msgs</exec_depend>
   <exec_depend>std_msgs</exec_depend>
   <exec_depend>rosgraph_msgs</exec_depend>
+  <exec_depend>builtin_interfaces</exec_depend>
+  <!-- pip packages of the venv (requirements.txt), not rosdep keys: mujoco, pin (Pinocchio), example-robot-data -->
   <exec_depend>coop_estimator</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
+  <!-- the node tests also use coop_bringup (ros2_run, domains); not declared: coop_bringup depends on this package -->
 
   <export>
     <build_type>ament_python</build_type>

@@ -93,8 +93,8 @@ def model_info(name: object, field: str = "model") -> ArmModelInfo:
     return MODELS[name]
 
 
-def default_gains(model: str, profile: str) -> tuple[np.ndarray, np.ndarray]:
-    """Default joint stiffness [N m/rad] and damping [N m s/rad] of a hardware profile's joint loop.
+def default_gains(model: str) -> tuple[np.ndarray, np.ndarray]:
+    """Default joint stiffness [N m/rad] and damping [N m s/rad] of the model's joint loop.
 
     Panda (internal joint controller behind the FCI velocity interface): stiff enough that the arm
     sags < 1 mm under a share of the board's weight, damping near critical for the inertias of a

@@ -524,7 +524,7 @@ def _robot(path: str, value: object) -> RobotConfig:
     grasp = f.get("grasp", _pose)
     q_guess = f.get("q_guess", lambda p, v: _vector(p, v, n), _frozen(info.q_guess))
     q_init = f.get("q_init", lambda p, v: _vector(p, v, n), q_guess)
-    k_def, d_def = default_gains(model, profile)
+    k_def, d_def = default_gains(model)
     stiffness = f.get("stiffness", lambda p, v: _per_joint(p, v, n, strict_low=True), _frozen(k_def))
     damping = f.get("damping", lambda p, v: _per_joint(p, v, n), _frozen(d_def))
     armature = f.get("armature", lambda p, v: _per_joint(p, v, n), _frozen(default_armature(model)))
