@@ -205,6 +205,11 @@ class BridgeNode(Node):
                 if missing:
                     self.get_logger().warning(f"start: arms {missing} have no controller after "
                                               f"{self.p['start_timeout_s']} s; starting without them")
+                else:  # matched here; let the other side's discovery of the bridge finish too
+                    settle = now + self.p["start_settle_s"]
+                    while not self._stop["flag"] and time.monotonic() < settle:
+                        self._clock_pub.publish(M.clock_msg(self.cell.time_ns))
+                        self._spin(min(_START_CLOCK_PERIOD, settle - time.monotonic()))
                 return
             if now >= next_clock:  # let use_sim_time nodes see t = 0 while they start
                 self._clock_pub.publish(M.clock_msg(self.cell.time_ns))

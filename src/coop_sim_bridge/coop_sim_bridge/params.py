@@ -22,6 +22,10 @@ PARAMS: tuple[ParamSpec, ...] = (
     ParamSpec("start_timeout_s", "double", 30.0,
               "wall time to wait at start until every arm's arm_state has a subscriber and its "
               "joint_command a publisher; 0 starts at once [s]", low=0.0, high=3600.0),
+    ParamSpec("start_settle_s", "double", 0.5,
+              "once every arm is matched, wall time to wait before the first step, so that the controllers' "
+              "own discovery of the bridge completes too (the answer to state 0 must not be lost) [s]",
+              low=0.0, high=60.0),
     ParamSpec("ground_truth_rate_divisor", "int", 1,
               "publish /ground_truth/state every n-th physics step", low=1, high=100000),
     ParamSpec("status_period_s", "double", 0.1,
