@@ -238,7 +238,8 @@ class CellSimulation:
         limits = JointLimitSet(lim.position_lower, lim.position_upper, lim.velocity, lim.acceleration,
                                lim.jerk, lim.torque)
         if robot.profile == "panda_fci":
-            return PandaFci(limits, robot.stiffness, robot.damping, self.dt, robot.max_consecutive_missed, q0)
+            return PandaFci(limits, robot.stiffness, robot.damping, self.dt, robot.max_consecutive_missed, q0,
+                            rate_limiting=robot.rate_limiting)
         return EstunCsp(limits, robot.stiffness, robot.damping, self.dt, robot.cycle_steps,
                         robot.following_error_window, robot.max_consecutive_missed, q0)
 

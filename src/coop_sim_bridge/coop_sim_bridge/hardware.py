@@ -195,15 +195,20 @@ class PandaFci(_ArmHardware):
         max_consecutive_missed: 20 on the real robot.
         q0: (n,) [rad] initial joint positions (held until the first command).
         torque_rate_limit: [N m/s] limit of the commanded torque rate.
+        rate_limiting: like libfranka's ``limit_rate`` (on in franka_ros): instead of stopping
+            the arm, a velocity command is first limited to the jerk, acceleration and velocity
+            bounds (see :func:`limit_velocity_rate`) and a torque command to the torque-rate bound;
+            the position range and the torque bound still cause a reflex.
     """
 
     modes = (Mode.VELOCITY, Mode.TORQUE)
 
     def __init__(self, limits: JointLimitSet, stiffness: object, damping: object, dt: float,
                  max_consecutive_missed: int, q0: object,
-                 torque_rate_limit: float = PANDA_TORQUE_RATE_LIMIT) -> None:
+                 torque_rate_limit: float = PANDA_TORQUE_RATE_LIMIT, rate_limiting: bool = False) -> None:
         super().__init__(limits, stiffness, damping, dt, max_consecutive_missed, q0)
         self.torque_rate_limit = as_positive("torque_rate_limit", torque_rate_limit)
+        self.rate_limiting = bool(rate_limiting)
 
     def _enter_idle(self, q: np.ndarray) -> None:
         super()._enter_idle(q)
@@ -240,14 +245,19 @@ class PandaFci(_ArmHardware):
 
     def _velocity_command(self, v: np.ndarray, q: np.ndarray, check: bool) -> None:
         lim = self.limits
+        if check and self.rate_limiting:
+            v = limit_velocity_rate(v, self._v, self._a, lim.velocity, lim.acceleration, lim.jerk, self.dt)
         a = (v - self._v) / self.dt
         jerk = (a - self._a) / self.dt
         q_d = self._q_d + v * self.dt
-        if check and ((np.abs(v) > lim.velocity) | (np.abs(a) > lim.acceleration) | (np.abs(jerk) > lim.jerk)
+        # a rate-limited command meets the bounds up to round-off: only its position is checked
+        margin = 1.0 + 1e-9 if self.rate_limiting else 1.0
+        if check and ((np.abs(v) > margin * lim.velocity) | (np.abs(a) > margin * lim.acceleration)
+                      | (np.abs(jerk) > margin * lim.jerk)
                       | (q_d < lim.position_lower) | (q_d > lim.position_upper)).any():
-            for name, value, bound, unit in (("velocity", v, lim.velocity, "rad/s"),
-                                             ("acceleration", a, lim.acceleration, "rad/s^2"),
-                                             ("jerk", jerk, lim.jerk, "rad/s^3")):
+            for name, value, bound, unit in (("velocity", v, margin * lim.velocity, "rad/s"),
+                                             ("acceleration", a, margin * lim.acceleration, "rad/s^2"),
+                                             ("jerk", jerk, margin * lim.jerk, "rad/s^3")):
                 bad = np.abs(value) > bound
                 if bad.any():
                     j = int(np.argmax(bad))
@@ -263,6 +273,9 @@ class PandaFci(_ArmHardware):
         self._v, self._a, self._q_d = v.copy(), a, q_d
 
     def _torque_command(self, tau: np.ndarray, q: np.ndarray, gravity: np.ndarray, check: bool) -> None:
+        if check and self.rate_limiting:
+            step = self.torque_rate_limit * self.dt
+            tau = np.clip(tau, self._tau - step, self._tau + step)
         if check:
             total = tau + gravity
             bad = np.abs(total) > self.limits.torque
@@ -272,7 +285,7 @@ class PandaFci(_ArmHardware):
                             f"exceeds {self.limits.torque[j]:.4g} N m", q)
                 return
             rate = (tau - self._tau) / self.dt
-            bad = np.abs(rate) > self.torque_rate_limit
+            bad = np.abs(rate) > self.torque_rate_limit * (1.0 + 1e-9 if self.rate_limiting else 1.0)
             if bad.any():
                 j = int(np.argmax(bad))
                 self._fault(Code.REFLEX, f"joint {j + 1} commanded torque rate {rate[j]:.4g} N m/s "
@@ -298,6 +311,25 @@ class PandaFci(_ArmHardware):
         else:
             tau = self._tau
         return self._clamp(tau, gravity)
+
+
+def limit_velocity_rate(v: np.ndarray, v_prev: np.ndarray, a_prev: np.ndarray, v_max: np.ndarray,
+                        a_max: np.ndarray, j_max: np.ndarray, dt: float) -> np.ndarray:
+    """The commanded joint velocity limited to the jerk, acceleration and velocity bounds (n,) [rad/s].
+
+    Per joint, from the last commanded velocity ``v_prev`` and acceleration ``a_prev``:
+    the jerk of the command is clipped to +-j_max, the resulting acceleration to the band in which
+    the velocity can still be braked to +-v_max with jerk-limited deceleration (``a <= (j_max / a_max)
+    (v_max - v_prev)``, and symmetrically) and to +-a_max; the velocity follows by integration.
+    The same scheme as libfranka's ``limitRate`` for joint velocities (written from its description).
+    """
+    jerk = np.clip(((v - v_prev) / dt - a_prev) / dt, -j_max, j_max)
+    a = a_prev + jerk * dt
+    ratio = j_max / a_max
+    a_hi = np.minimum(ratio * (v_max - v_prev), a_max)
+    a_lo = np.maximum(ratio * (-v_max - v_prev), -a_max)
+    a = np.clip(a, a_lo, a_hi)
+    return v_prev + a * dt
 
 
 class EstunCsp(_ArmHardware):

@@ -136,6 +136,12 @@ def _name(path: str, value: Any) -> str:
     return value
 
 
+def _flag(path: str, value: Any) -> bool:
+    if not isinstance(value, bool):
+        raise ConfigurationError(path, value, "true or false")
+    return value
+
+
 def _prefixed(path: str, build: Callable[[], Any]) -> Any:
     """Run a dataclass constructor; re-raise its ConfigurationError with the dotted ``path`` prefix."""
     try:
@@ -434,6 +440,8 @@ class RobotConfig:
         noise: joint state measurement noise.
         max_consecutive_missed: commands missed in a row that stop the arm (communication violation).
         cycle_steps: physics steps per hardware cycle (Panda 1; ESTUN default 5).
+        rate_limiting: Panda: limit commands to the jerk/acceleration/velocity bounds instead of a
+            reflex (libfranka's ``limit_rate``, on in franka_ros); default off.
         following_error_window: (n,) [rad] ESTUN |set-point - actual| that faults the axis.
         tool, ft_sensor: ESTUN wrist tool and F/T sensor (None for the Panda).
     """
@@ -453,6 +461,7 @@ class RobotConfig:
     max_consecutive_missed: int
     cycle_steps: int
     urdf: Path
+    rate_limiting: bool = False
     following_error_window: np.ndarray | None = None
     tool: ToolConfig | None = None
     ft_sensor: FtSensorConfig | None = None
@@ -481,6 +490,9 @@ class RobotConfig:
         if estun:
             object.__setattr__(self, "following_error_window", _vector(
                 "following_error_window", self.following_error_window, n, low=0.0, strict_low=True))
+        if self.rate_limiting is not False and (not isinstance(self.rate_limiting, bool) or estun):
+            raise ConfigurationError("rate_limiting", self.rate_limiting,
+                                     "true or false, for profile panda_fci only")
         if self.id == 0 and not self.base.is_identity:
             raise ConfigurationError("base", {"xyz": self.base.xyz.tolist(), "rpy": self.base.rpy.tolist()},
                                      "identity (robot 0's base is the world frame)")
@@ -531,6 +543,7 @@ def _robot(path: str, value: object) -> RobotConfig:
     noise = f.get("joint_noise", lambda p, v: _noise(p, v, n), JointNoise(np.zeros(n), np.zeros(n), np.zeros(n)))
     max_missed = f.get("max_consecutive_missed", lambda p, v: _integer(p, v, 1), 20)
     estun = profile == "estun_ethercat"
+    rate_limiting = f.get("rate_limiting", _flag, False)
     cycle_steps = f.get("cycle_steps", lambda p, v: _integer(p, v, 1), 5 if estun else 1)
     if not estun:
         if cycle_steps != 1:
@@ -549,7 +562,7 @@ def _robot(path: str, value: object) -> RobotConfig:
         id=rid, model=model, profile=profile, base=base, calibration_error=calib, grasp=grasp,
         q_guess=q_guess, q_init=q_init, stiffness=stiffness, damping=damping, armature=armature,
         noise=noise, max_consecutive_missed=max_missed, cycle_steps=cycle_steps, urdf=urdf,
-        following_error_window=window, tool=tool, ft_sensor=ft))
+        rate_limiting=rate_limiting, following_error_window=window, tool=tool, ft_sensor=ft))
 
 
 def _noise(path: str, value: object, n: int) -> JointNoise:

@@ -102,6 +102,23 @@ def test_velocity_just_below_the_limits_is_accepted() -> None:
     assert fci.status.code == Code.OK, fci.status.text
 
 
+def test_rate_limiting_turns_a_step_into_a_jerk_limited_ramp() -> None:
+    """With rate_limiting (libfranka's limit_rate) a 1 rad/s step is followed within the bounds, no reflex."""
+    fci = PandaFci(LIMITS, np.full(N, 3000.0), np.full(N, 80.0), DT, 20, Q0, rate_limiting=True)
+    target = np.r_[1.0, -1.0, 1.0, 1.0, 3.0, -3.0, 0.0]  # joints 5, 6 beyond their 2.61 rad/s
+    v_prev, a_prev = np.zeros(N), np.zeros(N)
+    for _ in range(700):  # 0.7 s: every joint reaches its velocity, none its position limit
+        fci.cycle(Mode.VELOCITY, target, Q0, ZERO)
+        v = fci._v
+        a = (v - v_prev) / DT
+        jerk = (a - a_prev) / DT
+        assert np.all(np.abs(v) <= LIM.velocity * (1 + 1e-9)) and np.all(np.abs(a) <= LIM.acceleration * (1 + 1e-9))
+        assert np.all(np.abs(jerk) <= LIM.jerk * (1 + 1e-9))
+        v_prev, a_prev = v.copy(), a
+    assert fci.status.code == Code.OK, fci.status.text
+    np.testing.assert_allclose(fci._v, np.clip(target, -LIM.velocity, LIM.velocity), atol=1e-9)
+
+
 def test_commanded_position_outside_the_range_is_a_reflex() -> None:
     lim = JointLimitSet(np.full(N, -0.0005), np.full(N, 0.0005), LIM.velocity, LIM.acceleration, LIM.jerk,
                         LIM.torque)

@@ -114,6 +114,8 @@ def test_robots_are_sorted_by_id() -> None:
     (_scene(robots=[dict(PANDA, following_error_window=0.01)]), "scene.robots[0].following_error_window",
      "only valid for profile estun_ethercat"),
     (_scene(robots=[dict(PANDA, cycle_steps=5)]), "scene.robots[0].cycle_steps", "1 for panda_fci"),
+    (_scene(robots=[dict(PANDA, rate_limiting="yes")]), "scene.robots[0].rate_limiting", "true or false"),
+    (_scene(robots=[dict(UR10, rate_limiting=True)]), "scene.robots[0].rate_limiting", "panda_fci only"),
     (_scene(robots=[dict(PANDA, stifness=[1.0] * 7)]), "scene.robots[0].stifness", "no such field"),
     (_scene(robots=[dict(PANDA, grasp={"xyz": [0, 0, 0], "rpy": [0, 0]})]), "scene.robots[0].grasp.rpy",
      "a list of 3 finite numbers"),
