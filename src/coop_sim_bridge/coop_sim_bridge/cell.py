@@ -328,7 +328,7 @@ class CellSimulation:
             return Rejection.NON_FINITE
         if v.ndim != 1 or v.shape[0] != arm.n:
             return Rejection.WRONG_LENGTH
-        if not np.all(np.isfinite(v)):
+        if not np.isfinite(v).all():
             return Rejection.NON_FINITE
         if arm.hw.rejects(mode) is not None:
             return Rejection.WRONG_MODE
@@ -391,7 +391,7 @@ class CellSimulation:
         self._step += 1
         self._begun = False
         self._due = ()
-        if not np.all(np.isfinite(d.qpos)):
+        if not np.isfinite(d.qpos).all():
             raise NumericalError(f"the simulation diverged at step {self._step} (non-finite qpos)")
         return StepOutput(stamp_ns=stamp, ground_truth=truth, wrenches=tuple(wrenches))
 

@@ -209,6 +209,11 @@ class PandaFci(_ArmHardware):
         super().__init__(limits, stiffness, damping, dt, max_consecutive_missed, q0)
         self.torque_rate_limit = as_positive("torque_rate_limit", torque_rate_limit)
         self.rate_limiting = bool(rate_limiting)
+        # velocity, acceleration, jerk bounds stacked (one comparison per command); a rate-limited
+        # command meets them up to round-off, hence the relative margin then
+        margin = 1.0 + 1e-9 if self.rate_limiting else 1.0
+        self._signal_bounds = margin * np.concatenate((limits.velocity, limits.acceleration, limits.jerk))
+        self._signal_bounds.setflags(write=False)
 
     def _enter_idle(self, q: np.ndarray) -> None:
         super()._enter_idle(q)
@@ -250,14 +255,13 @@ class PandaFci(_ArmHardware):
         a = (v - self._v) / self.dt
         jerk = (a - self._a) / self.dt
         q_d = self._q_d + v * self.dt
-        # a rate-limited command meets the bounds up to round-off: only its position is checked
-        margin = 1.0 + 1e-9 if self.rate_limiting else 1.0
-        if check and ((np.abs(v) > margin * lim.velocity) | (np.abs(a) > margin * lim.acceleration)
-                      | (np.abs(jerk) > margin * lim.jerk)
-                      | (q_d < lim.position_lower) | (q_d > lim.position_upper)).any():
-            for name, value, bound, unit in (("velocity", v, margin * lim.velocity, "rad/s"),
-                                             ("acceleration", a, margin * lim.acceleration, "rad/s^2"),
-                                             ("jerk", jerk, margin * lim.jerk, "rad/s^3")):
+        if check and ((np.abs(np.concatenate((v, a, jerk))) > self._signal_bounds).any()
+                      or (q_d < lim.position_lower).any() or (q_d > lim.position_upper).any()):
+            n = self.n
+            bounds = self._signal_bounds
+            for i, (name, value, unit) in enumerate((("velocity", v, "rad/s"), ("acceleration", a, "rad/s^2"),
+                                                     ("jerk", jerk, "rad/s^3"))):
+                bound = bounds[i * n:(i + 1) * n]
                 bad = np.abs(value) > bound
                 if bad.any():
                     j = int(np.argmax(bad))
@@ -265,11 +269,10 @@ class PandaFci(_ArmHardware):
                                 f"exceeds {bound[j]:.4g} {unit}", q)
                     return
             out = (q_d < lim.position_lower) | (q_d > lim.position_upper)
-            if out.any():
-                j = int(np.argmax(out))
-                self._fault(Code.REFLEX, f"joint {j + 1} commanded position {q_d[j]:.4g} rad outside "
-                            f"[{lim.position_lower[j]:.4g}, {lim.position_upper[j]:.4g}] rad", q)
-                return
+            j = int(np.argmax(out))
+            self._fault(Code.REFLEX, f"joint {j + 1} commanded position {q_d[j]:.4g} rad outside "
+                        f"[{lim.position_lower[j]:.4g}, {lim.position_upper[j]:.4g}] rad", q)
+            return
         self._v, self._a, self._q_d = v.copy(), a, q_d
 
     def _torque_command(self, tau: np.ndarray, q: np.ndarray, gravity: np.ndarray, check: bool) -> None:
