@@ -12,7 +12,9 @@ published, all stamped t_s.
   an accepted command for the cycle, or ``lockstep_timeout_s`` of wall time after the states were
   published (the missing ones count as missed). Deterministic for a deterministic controller.
 * realtime: states are published at ``t0 + s dt / realtime_factor`` of wall time; commands that
-  are not there by the next publication count as missed.
+  are not there by the next publication count as missed. If the bridge itself falls more than 2
+  periods behind (it was not scheduled), the schedule shifts (an overrun) instead of compressing
+  the controllers' command windows.
 
 The node installs its own SIGINT/SIGTERM handlers: either signal ends the loop between two steps,
 the node writes ``stats_file`` (if set), shuts down and the process exits 0.
@@ -51,8 +53,10 @@ from coop_sim_bridge.wait import InputWaiter
 
 #: wall time between two publications of /clock while waiting at start [s]
 _START_CLOCK_PERIOD = 0.05
-#: realtime: a publication later than this behind schedule restarts the schedule [s]
-_MAX_LAG = 0.05
+#: realtime: a publication more than this many periods behind schedule shifts the schedule
+_MAX_LAG = 2.0
+#: realtime: the shortest command window of a state, in periods (while catching up a delay)
+_MIN_WINDOW = 0.5
 
 
 class _Pacing:
@@ -62,6 +66,7 @@ class _Pacing:
         self.publish_times: list[float] = []
         self.lateness: list[float] = []
         self.overruns = 0
+        self.slip_s = 0.0
 
     def summary(self, period: float) -> dict[str, Any]:
         t = np.asarray(self.publish_times)
@@ -73,7 +78,7 @@ class _Pacing:
                 "period_mean_s": float(dt.mean()), "period_std_s": float(dt.std()),
                 "period_p99_s": float(np.percentile(dt, 99)), "period_max_s": float(dt.max()),
                 "lateness_mean_s": float(late.mean()), "lateness_p99_s": float(np.percentile(late, 99)),
-                "rate_hz": float((t.size - 1) / (t[-1] - t[0])), "overruns": self.overruns,
+                "rate_hz": float((t.size - 1) / (t[-1] - t[0])), "overruns": self.overruns, "slip_s": self.slip_s,
                 "worst_periods": [[int(i), float(dt[i])] for i in np.argsort(dt)[-5:][::-1]]}
 
 
@@ -255,6 +260,13 @@ class BridgeNode(Node):
             self._publish_outputs(cell.finish_step(), step)
 
     def _run_realtime(self) -> None:
+        """Publish state s at its wall time; integrate at the next publication time.
+
+        Every state gets at least ``_MIN_WINDOW`` periods for its commands, also while the loop
+        catches up a small delay; a delay beyond ``_MAX_LAG`` periods (the bridge itself was not
+        scheduled) shifts the schedule instead (an overrun), so that the bridge's own stall does not
+        turn into missed commands of the controllers.
+        """
         cell = self.cell
         period = cell.dt / self.p["realtime_factor"]
         next_pub = time.monotonic()
@@ -265,11 +277,15 @@ class BridgeNode(Node):
                     break
                 self._spin(wait)
             now = time.monotonic()
+            if now - next_pub > _MAX_LAG * period:  # far behind: shift the schedule
+                self.pacing.overruns += 1
+                self.pacing.slip_s += now - next_pub
+                next_pub = now
             self.pacing.publish_times.append(now)
             self.pacing.lateness.append(now - next_pub)
             step = cell.step_index
             self._publish_states(cell.begin_step())
-            deadline = next_pub + period
+            deadline = max(next_pub + period, now + _MIN_WINDOW * period)
             while cell.waiting_for() and not self._stop["flag"]:
                 remaining = deadline - time.monotonic()
                 if remaining <= 0.0:
@@ -277,9 +293,6 @@ class BridgeNode(Node):
                 self._spin(remaining)
             self._publish_outputs(cell.finish_step(), step)
             next_pub = deadline
-            if time.monotonic() - next_pub > _MAX_LAG:  # far behind: restart the schedule
-                self.pacing.overruns += 1
-                next_pub = time.monotonic()
 
     # ------------------------------------------------------------ shutdown
     def report(self) -> dict[str, Any]:

@@ -1,11 +1,13 @@
 """A lean wait on the bridge's inputs (command subscriptions, reset service) for the stepping loop.
 
-rclpy's ``SingleThreadedExecutor.spin_once`` rebuilds its wait set and runs its task machinery on
-every call: measured on this project's 2-core machine ~200 us of CPU per call and a wake-up
-~0.2 ms late on average, for at most one callback per call. The bridge needs up to N commands per
-1 ms step, so it waits instead with one rcl wait set over exactly its own entities and, when it
-wakes, takes *every* message already queued. This is the mechanism of rclpy's public
-``rclpy.wait_for_message`` (``_rclpy.WaitSet``, ``take_message``), kept to that same small API.
+Measured on this project's 2-core machine (Fast DDS): one ``rcl_wait`` costs ~90 us of CPU even
+with a zero timeout; rclpy's ``SingleThreadedExecutor.spin_once`` ~200 us (it also rebuilds its
+wait set and runs its task machinery) and handles at most one callback per call;
+``EventsExecutor.spin_once`` ~90 us. The bridge needs up to N commands per 1 ms step, so it waits
+with one rcl wait set over exactly its own entities and, whenever it wakes, takes *every* message
+queued on *every* command subscription (a take costs ~1.4 us), so commands that arrive while it
+wakes up need no second wait. This is the mechanism of rclpy's public ``rclpy.wait_for_message``
+(``_rclpy.WaitSet``, ``take_message``), kept to that same small API.
 """
 
 from __future__ import annotations
@@ -43,11 +45,8 @@ class InputWaiter:
             ws.add_service(srv.handle)
         ws.wait(max(0, int(timeout_s * 1e9)))
         handled = 0
-        ready = ws.get_ready_entities("subscription")
-        if ready:
-            for sub in self._subs:
-                if sub.handle.pointer in ready:
-                    handled += self._drain(sub)
+        for sub in self._subs:  # ready or not: messages that came in meanwhile are taken too
+            handled += self._drain(sub)
         ready = ws.get_ready_entities("service")
         if ready:
             for srv in self._services:
