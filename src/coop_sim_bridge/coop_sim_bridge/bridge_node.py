@@ -12,8 +12,8 @@ published, all stamped t_s.
   an accepted command for the cycle, or ``lockstep_timeout_s`` of wall time after the states were
   published (the missing ones count as missed). Deterministic for a deterministic controller.
 * realtime: states are published at ``t0 + s dt / realtime_factor`` of wall time; commands that
-  are not there by the next publication count as missed. If the bridge itself falls more than 2
-  periods behind (it was not scheduled), the schedule shifts (an overrun) instead of compressing
+  are not there by the next publication count as missed. If the bridge itself falls more than
+  ``realtime_max_lag`` periods behind (it was not scheduled), the schedule shifts (an overrun) instead of compressing
   the controllers' command windows.
 
 The node installs its own SIGINT/SIGTERM handlers: either signal ends the loop between two steps,
@@ -53,8 +53,6 @@ from coop_sim_bridge.wait import InputWaiter
 
 #: wall time between two publications of /clock while waiting at start [s]
 _START_CLOCK_PERIOD = 0.05
-#: realtime: a publication more than this many periods behind schedule shifts the schedule
-_MAX_LAG = 2.0
 #: realtime: the shortest command window of a state, in periods (while catching up a delay)
 _MIN_WINDOW = 0.5
 
@@ -263,12 +261,13 @@ class BridgeNode(Node):
         """Publish state s at its wall time; integrate at the next publication time.
 
         Every state gets at least ``_MIN_WINDOW`` periods for its commands, also while the loop
-        catches up a small delay; a delay beyond ``_MAX_LAG`` periods (the bridge itself was not
+        catches up a small delay; a delay beyond ``realtime_max_lag`` periods (the bridge itself was not
         scheduled) shifts the schedule instead (an overrun), so that the bridge's own stall does not
         turn into missed commands of the controllers.
         """
         cell = self.cell
         period = cell.dt / self.p["realtime_factor"]
+        max_lag = self.p["realtime_max_lag"] * period
         next_pub = time.monotonic()
         while not self._done():
             while True:  # until the publication time: callbacks (late commands, resets)
@@ -277,7 +276,7 @@ class BridgeNode(Node):
                     break
                 self._spin(wait)
             now = time.monotonic()
-            if now - next_pub > _MAX_LAG * period:  # far behind: shift the schedule
+            if now - next_pub > max_lag:  # far behind: shift the schedule
                 self.pacing.overruns += 1
                 self.pacing.slip_s += now - next_pub
                 next_pub = now

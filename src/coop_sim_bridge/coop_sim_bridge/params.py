@@ -34,6 +34,10 @@ PARAMS: tuple[ParamSpec, ...] = (
               "stop (exit 0) when the sim time reaches this; 0 runs until SIGINT/SIGTERM [s]", low=0.0),
     ParamSpec("realtime_factor", "double", 1.0,
               "realtime mode: sim seconds per wall second (1 = real time)", low=0.01, high=100.0),
+    ParamSpec("realtime_max_lag", "double", 2.0,
+              "realtime mode: when the bridge itself is more than this many periods behind schedule, the "
+              "schedule shifts (sim time slips) instead of catching up with shortened command windows",
+              low=1.0, high=1e6),
     ParamSpec("log_period_s", "double", 1.0,
               "minimum wall time between two warnings about rejected commands of one arm [s]",
               low=0.0, high=3600.0),
