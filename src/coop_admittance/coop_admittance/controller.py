@@ -183,6 +183,9 @@ class ArmSample:
         tau: (n,) [N m] measured link-side torques tau_J (Panda); may be zeros for ESTUN.
         wrist: (6,) [N, N m] raw wrist F/T reading (sensor frame, about its origin) or ``None``
             when no new reading came with this sample (the previous one is held, see HOLD).
+        previous_command_lost: the node knows that the command of the previous tick reached the
+            arm too late (realtime: the next sample was already there when it was sent), so the
+            arm reused the command before it (see :meth:`CooperativeController.tick`).
     """
 
     t: float
@@ -191,6 +194,7 @@ class ArmSample:
     qd: np.ndarray
     tau: np.ndarray
     wrist: np.ndarray | None = None
+    previous_command_lost: bool = False
 
 
 @dataclass(frozen=True)
@@ -247,7 +251,8 @@ class CooperativeController:
         state, reason: current state and why.
         counters: ``ticks``, ``stale_events`` (entries into HOLD for a stale neighbour),
             ``invalid_inputs`` (:meth:`hold` calls), ``wrist_missing`` (ticks without a new wrist
-            reading on an F/T arm).
+            reading on an F/T arm), ``gaps`` (ticks more than 1.5 periods after the previous one),
+            ``lost_commands`` (ticks told that the previous command came too late).
         stage_s: wall time [s] of each of :data:`STAGES` in the last :meth:`tick` (stages that did
             not run are 0).
     """
@@ -286,7 +291,9 @@ class CooperativeController:
         self._setpoint: np.ndarray | None = None
         self._h_wrist = _ZEROS6
         self._last_wrist_t: float | None = None
-        self.counters = {"ticks": 0, "stale_events": 0, "invalid_inputs": 0, "wrist_missing": 0}
+        self.counters = {"ticks": 0, "stale_events": 0, "invalid_inputs": 0, "wrist_missing": 0, "gaps": 0,
+                         "lost_commands": 0}
+        self._applied = np.zeros(self.model.n)  # the last command the arm applied, as far as known
         self.stage_s = [0.0] * len(STAGES)
 
     # ----------------------------------------------------------------------------- inputs
@@ -342,14 +349,15 @@ class CooperativeController:
         st[4] = t5 - t4
         if state is not State.RUNNING:
             self._filters_live = False
-            cmd = self.clik.brake(dt, reason=reason).q_dot
+            self._sync_clik(dt, sample.previous_command_lost)
+            cmd = self.clik.brake(cfg.dt, reason=reason).q_dot
             t6 = pc()
             st[9] = t6 - t5
             T_ee = self._measured_pose(terms)
             x_ee = pose_vector(T_ee)
             ext = self.external.state
             x_or = ext.x if ext.initialized else x_od
-            out = self._result(state, reason, self._to_command(cmd, terms.q, dt), h_e, h_own, _ZEROS6, _ZEROS6,
+            out = self._result(state, reason, self._to_command(cmd, terms.q), h_e, h_own, _ZEROS6, _ZEROS6,
                                _ZEROS6, x_od, x_or, _ZEROS6, x_ee, x_ee, T_ee, t0)
             st[10] = pc() - t6
             return out
@@ -384,10 +392,11 @@ class CooperativeController:
         t9 = pc()
         st[8] = t9 - t8
         T_base_ref, twist_base = self.base.twist_motion_to_base(x_ri, xd_ri)
-        q_dot = self.clik.step_terms(terms, T_base_ref, twist_base, dt).q_dot
+        self._sync_clik(dt, sample.previous_command_lost)
+        q_dot = self.clik.step_terms(terms, T_base_ref, twist_base, cfg.dt).q_dot
         t10 = pc()
         st[9] = t10 - t9
-        out = self._result(state, reason, self._to_command(q_dot, terms.q, dt), h_e, h_own, h_o, gamma,
+        out = self._result(state, reason, self._to_command(q_dot, terms.q), h_e, h_own, h_o, gamma,
                            h_int, x_od, x_or, xd_or, x_di, x_ri, self._measured_pose(terms), t0)
         st[10] = pc() - t10
         return out
@@ -407,14 +416,13 @@ class CooperativeController:
         t0 = time.perf_counter()
         self.stage_s = [0.0] * len(STAGES)
         self.counters["invalid_inputs"] += 1
-        dt = self.config.dt
         self.state, self.reason = State.HOLD, reason
         self._filters_live = False
-        cmd = self.clik.brake(dt, reason=reason).q_dot
+        cmd = self.clik.brake(self.config.dt, reason=reason).q_dot
         if self.config.hardware == "estun_ethercat" and self._setpoint is None and q is None:
             command = None
         else:
-            command = self._to_command(cmd, q, dt)
+            command = self._to_command(cmd, q)
         bank = self.bank.estimates
         x = pose_vector(self._T_world_ee)  # the references are unknown: the last measured pose
         return self._result(State.HOLD, reason, command, bank, bank[self.config.robot_id], _ZEROS6, _ZEROS6,
@@ -494,8 +502,29 @@ class CooperativeController:
         else:
             self._restart_filters(x_od, xd_od, xdd_od)
 
-    def _to_command(self, q_dot: np.ndarray, q: np.ndarray | None, dt: float) -> np.ndarray:
-        """Joint velocities (FCI) or integrated absolute set-points (CiA 402 CSP) [rad/s | rad]."""
+    def _sync_clik(self, dt: float, lost: bool) -> None:
+        """Make CLIK's previous command the one the arm actually applied.
+
+        CLIK limits the change from its previous command over one hardware cycle, as the FCI checks
+        it. A cycle without a command (this tick comes more than 1.5 periods after the previous:
+        samples were skipped) or a command that came too late (``lost``) makes the arm reuse its
+        last applied command; for the arm the acceleration of that cycle is zero (hardware.py).
+        """
+        if lost:
+            self.counters["lost_commands"] += 1
+            self.clik.reset(self._applied)
+        elif dt > 1.5 * self.config.dt:
+            self.counters["gaps"] += 1
+            self.clik.reset(self.clik.last_command)
+        self._applied = self.clik.last_command
+
+    def _to_command(self, q_dot: np.ndarray, q: np.ndarray | None) -> np.ndarray:
+        """Joint velocities (FCI) or integrated absolute set-points (CiA 402 CSP) [rad/s | rad].
+
+        Each command is applied for one hardware cycle (``config.dt``), so CLIK limits the change
+        between two commands over that cycle and a set-point advances by ``q_dot * config.dt``,
+        whatever the time since the previous tick."""
+        dt = self.config.dt
         if not math.isfinite(float(np.sum(q_dot))):  # defence in depth: CLIK never returns NaN
             q_dot = np.zeros(self.model.n)
         if self.config.hardware == "panda_fci":

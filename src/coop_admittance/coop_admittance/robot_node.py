@@ -48,6 +48,7 @@ synchronizer, housekeeping, idle wait) as mean / median / p99 / max in microseco
 
 from __future__ import annotations
 
+import gc
 import json
 import math
 import signal
@@ -229,7 +230,8 @@ class RobotNode(Node):
         self._bank.sender_id = k
         self._bank.team_size = self.team
         # subscriptions: own arm, arm status, wrist sensor, and the in-neighbours' banks only
-        hot = [self.create_subscription(ArmState, topics.arm_state(k), self._on_arm_state, STREAM_QOS),
+        self._arm_sub = self.create_subscription(ArmState, topics.arm_state(k), self._on_arm_state, STREAM_QOS)
+        hot = [self._arm_sub,
                self.create_subscription(ArmStatus, topics.arm_status(k), self._on_arm_status, STATUS_IN_QOS)]
         if self._estun:
             hot.append(self.create_subscription(WrenchStamped, topics.wrist_wrench(k), self._on_wrist, STREAM_QOS))
@@ -262,13 +264,14 @@ class RobotNode(Node):
         self._wrist_used_ns = -1
         self._neighbour_seq = dict.fromkeys(self.in_neighbours, 0)
         self._prev_tick_ns: int | None = None
+        self._late = False  # realtime: the last command went out after the next sample had arrived
         self._prev_tick_wall: float | None = None
         self._seq = 0
         self._ticks = 0
         self._last_state: State | None = None
         self.invalid = dict.fromkeys(INVALID_REASONS, 0)
         self.counters = {"invalid_messages": 0, "missed_cycles": 0, "lockstep_timeouts": 0, "controller_errors": 0,
-                         "unanswered_samples": 0, "command_clipped": 0}
+                         "unanswered_samples": 0, "command_clipped": 0, "late_commands": 0}
         self._last_log = 0.0
         self._t_start = time.monotonic()
         self.get_logger().info(
@@ -446,7 +449,8 @@ class RobotNode(Node):
         else:
             try:
                 result = self.controller.tick(ArmSample(t_ns * 1e-9, msg.seq, q, qd,
-                                                        tau if tau is not None else np.zeros(n), wrist))
+                                                        tau if tau is not None else np.zeros(n), wrist,
+                                                        previous_command_lost=self._late))
             except (CoopError, np.linalg.LinAlgError) as exc:
                 self.counters["controller_errors"] += 1
                 self.get_logger().error(f"controller error at t = {t_ns * 1e-9:.6f} s: {exc}")
@@ -497,6 +501,8 @@ class RobotNode(Node):
         t2 = pc()
         if second is cmd:
             response = time.monotonic() - self._pending_since
+        if not self._lockstep and values is not None:
+            self._late = self._newer_sample_waiting()
         now = time.monotonic()
         period = 0.0 if self._prev_tick_wall is None else now - self._prev_tick_wall
         self._prev_tick_wall = now
@@ -510,6 +516,21 @@ class RobotNode(Node):
         t3 = pc()
         node_s.update(publish_first=t1 - t0, publish_second=t2 - t1, status=t3 - t2, response=response)
         self.stats.tick(self.controller.stage_s, node_s)
+
+    def _newer_sample_waiting(self) -> bool:
+        """Take the arm samples already received: if one is there, the command just sent was late
+        (the bridge publishes the next sample at the command's deadline) and the arm will reuse its
+        previous one."""
+        handle = self._arm_sub.handle
+        while True:
+            taken = handle.take_message(ArmState, self._arm_sub.raw)
+            if taken is None:
+                break
+            self._on_arm_state(taken[0])
+        late = self._pending is not None
+        if late:
+            self.counters["late_commands"] += 1
+        return late
 
     def _status(self, stamp: Any, r: TickResult, period: float) -> ControllerStatus:
         s = ControllerStatus()
@@ -602,6 +623,8 @@ def main(argv: list[str] | None = None) -> int:
     code = 0
     try:
         node = RobotNode()
+        gc.collect()
+        gc.freeze()  # the start-up objects leave the collector's generations: shorter pauses at 1 kHz
         node.spin(stop)
     except CoopError as exc:
         print(f"robot_node: {exc}", file=sys.stderr)
