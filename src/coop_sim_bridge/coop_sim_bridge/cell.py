@@ -147,9 +147,8 @@ class _Arm:
         self.n = config.n
         self.cycle_steps = config.cycle_steps
         self.rng = np.random.default_rng([seed, config.id, _JOINT_STREAM])
-        self.noise = config.noise
-        self.noisy = bool(np.any(config.noise.position) or np.any(config.noise.velocity)
-                          or np.any(config.noise.torque))
+        self.noise_std = np.vstack([config.noise.position, config.noise.velocity, config.noise.torque])  # (3, n)
+        self.noisy = bool(self.noise_std.any())
         self.ft = None
         if config.ft_sensor is not None:
             self.ft = FtSensorModel(config.ft_sensor.bias, config.ft_sensor.noise_std,
@@ -283,14 +282,13 @@ class CellSimulation:
             arm.slot, arm.slot_seq, arm.last_seq = None, seq, seq
             q = self.data.qpos[arm.qpos]
             qd = self.data.qvel[arm.dofs]
-            tau = arm.tau_J
-            if arm.noisy:
-                z = arm.rng.standard_normal((3, arm.n))
-                q = q + arm.noise.position * z[0]
-                qd = qd + arm.noise.velocity * z[1]
-                tau = tau + arm.noise.torque * z[2]
-            samples.append(ArmSample(robot_id=k, seq=seq, stamp_ns=stamp, position=_ro(np.array(q)),
-                                     velocity=_ro(np.array(qd)), effort=_ro(np.array(tau))))
+            if arm.noisy:  # new arrays: the noisy measurements
+                z = arm.noise_std * arm.rng.standard_normal((3, arm.n))
+                q, qd, tau = q + z[0], qd + z[1], arm.tau_J + z[2]
+            else:
+                q, qd, tau = q.copy(), qd.copy(), arm.tau_J.copy()
+            samples.append(ArmSample(robot_id=k, seq=seq, stamp_ns=stamp, position=_ro(q), velocity=_ro(qd),
+                                     effort=_ro(tau)))
         return tuple(samples)
 
     def submit(self, robot_id: int, seq: int, mode: int, values: object, *,

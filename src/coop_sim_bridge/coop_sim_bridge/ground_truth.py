@@ -61,6 +61,7 @@ def _ro(a: np.ndarray) -> np.ndarray:
     return a
 
 
+_LINEAR_FIRST = np.array([3, 4, 5, 0, 1, 2])
 _NEXT = np.array([1, 2, 0])
 _PREV = np.array([2, 0, 1])
 
@@ -135,7 +136,7 @@ class GroundTruthProbe:
                     env[3:] = R @ tau[3:]
         if in_contact and self._first_contact < 0:
             self._first_contact = float(time)
-        twist = np.concatenate([self._twist[3:], self._twist[:3]])  # MuJoCo gives [omega; v]
+        twist = self._twist[_LINEAR_FIRST]  # MuJoCo gives [omega; v]
         return GroundTruthSample(time=float(time), object_position=_ro(pos), object_quaternion=_ro(quat),
                                  object_twist=_ro(twist), grasp_wrenches=_ro(wrenches), ee_positions=_ro(ee),
                                  environment_wrench=_ro(env), in_contact=in_contact,
