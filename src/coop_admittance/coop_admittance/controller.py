@@ -58,7 +58,7 @@ from coop_estimator.ft_sensor import FTProcessor, FTSensorConfig
 from coop_estimator.graph import CommunicationGraph
 from coop_estimator.grasp import Grasp
 from coop_estimator.momentum_observer import MomentumObserver, MomentumObserverConfig
-from coop_estimator.robot_model import RobotModel, RobotTerms
+from coop_estimator.robot_model import PANDA_DEFAULT_FINGER_OPENING, PANDA_URDF, ROBOTS_DIR, UR10_URDF, RobotModel, RobotTerms
 from coop_estimator.spatial import pose_vector, rpy_to_matrix
 from coop_estimator.validation import as_int_in_range, as_positive, as_transform, as_vector
 
@@ -244,6 +244,24 @@ _ZEROS6 = np.zeros(6)
 _ZEROS6.setflags(write=False)
 
 
+def robot_model(cfg: ControllerConfig) -> RobotModel:
+    """The arm's model with the GRASP frame as end effector.
+
+    Panda: ``panda_hand_tcp`` (between the fingertips). An arm with a wrist F/T sensor and a tool
+    (ESTUN profile): the tool centre point, fixed to the flange (the sensor frame, the URDF's end
+    effector) at ``ft.T_sensor_ee``; the bridge places the grasp there too (its IK removes the
+    TCP offset), so CLIK, the wrench's reference point and the grasp matrix use the same point.
+    """
+    base = RobotModel.from_name(cfg.model)
+    if cfg.ft is None or np.array_equal(cfg.ft.T_sensor_ee, np.eye(4)):
+        return base
+    urdf = {"panda": PANDA_URDF, "ur10": UR10_URDF}[cfg.model]
+    locked = ({"panda_finger_joint1": PANDA_DEFAULT_FINGER_OPENING, "panda_finger_joint2": PANDA_DEFAULT_FINGER_OPENING}
+              if cfg.model == "panda" else None)
+    return RobotModel.from_urdf(ROBOTS_DIR / urdf, "coop_grasp", locked_joints=locked, limits=base.limits,
+                                T_parent_ee=cfg.ft.T_sensor_ee, ee_parent_frame=base.ee_frame, name=cfg.model)
+
+
 class CooperativeController:
     """Robot i's estimator-controller chain (module docstring). Not thread-safe: one tick at a time.
 
@@ -260,7 +278,7 @@ class CooperativeController:
     def __init__(self, config: ControllerConfig) -> None:
         self.config = config
         cfg = config
-        self.model = RobotModel.from_name(cfg.model)
+        self.model = robot_model(cfg)
         self.base = BaseFrame(cfg.T_world_base)
         self._R_wb = cfg.T_world_base[:3, :3].copy()
         self._in_neighbours = cfg.in_neighbours
