@@ -13,8 +13,8 @@ published, all stamped t_s.
   published (the missing ones count as missed). Deterministic for a deterministic controller.
 * realtime: states are published at ``t0 + s dt / realtime_factor`` of wall time; commands that
   are not there by the next publication count as missed. If the bridge itself falls more than
-  ``realtime_max_lag`` periods behind (it was not scheduled), the schedule shifts (an overrun) instead of compressing
-  the controllers' command windows.
+  ``realtime_max_lag`` periods behind (it was not scheduled), the schedule shifts (an overrun)
+  instead of compressing the controllers' command windows.
 
 The node installs its own SIGINT/SIGTERM handlers: either signal ends the loop between two steps,
 the node writes ``stats_file`` (if set), shuts down and the process exits 0.

@@ -21,8 +21,8 @@ carries the link-side torque that acted during the previous step, from state s-1
 
     tau_J(s-1) = qfrc_actuator + qfrc_passive           (motor incl. gravity model, joint damping)
 
-so that the discrete dynamics hold exactly:
-``M(q_{s-1}) (qd_s - qd_{s-1}) / dt + c(q_{s-1}, qd_{s-1}) qd + g(q_{s-1}) = tau_J(s-1) + tau_ext(s-1)``
+so that the discrete dynamics hold exactly (explicit Euler, all terms at state s-1):
+``M (qd_s - qd_{s-1}) / dt + C qd_{s-1} + g = tau_J(s-1) + tau_ext(s-1)``
 with ``tau_ext = qfrc_constraint`` (grasp welds, joint limits): what a momentum observer needs.
 At s = 0 it is the torque holding the arm at rest. Configured Gaussian noise is added.
 
