@@ -67,7 +67,7 @@ import numpy as np
 from coop_admittance.adaptive_damping import ConstantDamping, DampingLaw
 from coop_admittance.euler import Motion, pose_difference
 from coop_admittance.object_model import ObjectModel
-from coop_estimator.deadzone import dead_zone
+from coop_estimator.deadzone import dead_zone_floats
 from coop_estimator.errors import ConfigurationError
 from coop_estimator.validation import as_diagonal_gain, as_vector
 
@@ -249,6 +249,7 @@ class _AdmittanceFilter:
     def __init__(self, D: np.ndarray, K: np.ndarray, rigid: np.ndarray, deadzone: np.ndarray,
                  enabled: bool, damping: DampingLaw | None) -> None:
         self._D, self._K, self._delta = D, K, deadzone
+        self._deltal = deadzone.tolist()
         self._Dl, self._Kl = D.tolist(), K.tolist()
         self._use_dz = bool(np.any(deadzone > 0.0))
         self._rigid = rigid.tolist()
@@ -286,9 +287,19 @@ class _AdmittanceFilter:
     @property
     def state(self) -> FilterState:
         """A copy of the filter state (x is NaN before the first step if reset without x0)."""
-        x = np.full(6, np.nan) if self._x is None else np.array(self._x)
-        return FilterState(x, np.array(self._xd), np.array(self._xdd), np.array(self._e),
-                           np.array(self._ed), initialized=not self._first)
+        x = [math.nan] * 6 if self._x is None else self._x
+        rows = np.array([x, self._xd, self._xdd, self._e, self._ed])  # one copy, five rows
+        return FilterState(rows[0], rows[1], rows[2], rows[3], rows[4], initialized=not self._first)
+
+    @property
+    def initialized(self) -> bool:
+        """False between a reset and the first step (as ``state.initialized``, without the copy)."""
+        return not self._first
+
+    @property
+    def reference_pose(self) -> np.ndarray:
+        """x (6,) [m, rad] of the last step or reset, world (as ``state.x``, a new array)."""
+        return np.full(6, np.nan) if self._x is None else np.array(self._x)
 
     @property
     def enabled(self) -> bool:
@@ -371,7 +382,7 @@ class _AdmittanceFilter:
         return Motion(out[0], out[1], out[2])
 
     def _dead_zone(self, w: list[float]) -> list[float]:
-        return dead_zone(np.array(w), self._delta).tolist() if self._use_dz else w
+        return dead_zone_floats(w, self._deltal) if self._use_dz else w
 
 
 class ExternalAdmittance(_AdmittanceFilter):

@@ -44,6 +44,7 @@ import numpy as np
 
 from coop_estimator.errors import ConfigurationError, ShapeError
 from coop_estimator.robot_model import JointLimits, RobotModel, RobotTerms
+from coop_estimator.small_linalg import svd_reduced
 from coop_estimator.spatial import rpy_to_matrix
 from coop_estimator.validation import as_diagonal_gain, as_positive
 
@@ -68,6 +69,18 @@ def rotation_error(R_ref: np.ndarray, R: np.ndarray) -> np.ndarray:
     if n @ w < 0.0:
         n = -n
     return a * n
+
+
+def _rotation_error(R_ref: np.ndarray, R: np.ndarray) -> tuple[float, float, float]:
+    """:func:`rotation_error` on Python floats after the one 3 x 3 product (same operations, same
+    results); the rare branch near pi calls :func:`rotation_error` itself."""
+    e00, e01, e02, e10, e11, e12, e20, e21, e22 = (R_ref @ R.T).ravel().tolist()
+    cos_a = min(1.0, max(-1.0, 0.5 * (e00 + e11 + e22 - 1.0)))
+    if not cos_a > -0.99:
+        return tuple(rotation_error(R_ref, R).tolist())  # type: ignore[return-value]
+    a = math.acos(cos_a)
+    f = 0.5 if a < 1e-8 else 0.5 * a / math.sin(a)  # a / (2 sin a) -> 1/2 as a -> 0
+    return (e21 - e12) * f, (e02 - e20) * f, (e10 - e01) * f
 
 
 @dataclass(frozen=True)
@@ -142,6 +155,8 @@ class Clik:
         self._null_w = self.config.k_null / (half * half)
         self._redundant = self.n > 6 and self.config.k_null > 0.0
         self._vl, self._al, self._jl = self._v_max.tolist(), self._a_max.tolist(), self._j_max.tolist()
+        self._kpl = self.config.kp.tolist()
+        self._2jl = [2.0 * j for j in self._jl]  # 2 j_max, as the braking bound evaluates it first
         self._qlol, self._qhil = self._q_lo.tolist(), self._q_hi.tolist()
         self.reset()
 
@@ -189,18 +204,17 @@ class Clik:
         if ref.shape not in ((4, 4), (6,)):
             raise ShapeError("pose_ref", pose_ref, f"shape (4, 4) or (6,), got {ref.shape}")
         tw = _array("twist_ff", twist_ff, (6,))
-        named = (("q", q), ("T_base_ee", T), ("J", J), ("pose_ref", ref), ("twist_ff", tw))
         if not math.isfinite(float(J.sum())):  # the SVD must not see NaN; the rest is checked below
             return self.brake(dt, reason="non-finite J")
         if ref.shape == (6,):
-            p_ref, R_ref = ref[:3], rpy_to_matrix(ref[3:])
+            p_ref, R_ref = ref[:3].tolist(), rpy_to_matrix(ref[3:])
         else:
-            p_ref, R_ref = ref[:3, 3], ref[:3, :3]
-        err = np.empty(6)
-        err[:3] = p_ref - T[:3, 3]
-        err[3:] = rotation_error(R_ref, T[:3, :3])
-        v_task = tw + self.config.kp * err
-        U, s, Vt = np.linalg.svd(J, full_matrices=False)  # 6 singular values, s[-1] the smallest
+            p_ref, R_ref = ref[:3, 3].tolist(), ref[:3, :3]
+        px, py, pz = T[:3, 3].tolist()
+        ex, ey, ez = _rotation_error(R_ref, T[:3, :3])
+        err = [p_ref[0] - px, p_ref[1] - py, p_ref[2] - pz, ex, ey, ez]
+        v_task = np.array([t + k * e for t, k, e in zip(tw.tolist(), self._kpl, err)])  # v_ff + K_p e
+        U, s, Vt = svd_reduced(J)  # 6 singular values, s[-1] the smallest
         s_min = float(s[-1])
         eps = self.config.eps
         lam2 = 0.0 if s_min >= eps else self.config.damping_max ** 2 * (1.0 - (s_min / eps) ** 2)
@@ -212,12 +226,13 @@ class Clik:
             q_dot = Vt.T @ y
         qd_l, q_l = q_dot.tolist(), q.tolist()
         if not math.isfinite(sum(qd_l) + sum(q_l)):  # NaN/inf in any input ends up here
+            named = (("q", q), ("T_base_ee", T), ("J", J), ("pose_ref", ref), ("twist_ff", tw))
             bad = next((name for name, arr in named if not np.isfinite(arr).all()), "DLS solution")
             return self.brake(dt, reason=f"non-finite {bad}")
         v, scale, limited = self._apply_limits(qd_l, q_l, dt)
-        status = "limited" if limited else "ok"
-        err.setflags(write=False)
-        return ClikCommand(v, err, s_min, lam2, scale, status)
+        e = np.array(err)
+        e.setflags(write=False)
+        return ClikCommand(v, e, s_min, lam2, scale, "limited" if limited else "ok")
 
     def step_terms(self, terms: RobotTerms, pose_ref: np.ndarray, twist_ff: np.ndarray,
                    dt: float) -> ClikCommand:
@@ -247,46 +262,60 @@ class Clik:
         Returns:
             (q_dot (n,) read-only, c1 factor, whether any limit changed the request).
         """
-        v_max, a_max, j_max = self._vl, self._al, self._jl
-        n = self.n
+        v_max, a_max = self._vl, self._al
         limited = False
         if q is not None:  # (a) soft position limits: stop at a_max / 2 before q_hi / q_lo
-            for i in range(n):
-                room_hi, room_lo = self._qhil[i] - q[i], q[i] - self._qlol[i]
-                if target[i] > 0.0:
-                    hi = math.sqrt(a_max[i] * room_hi) if room_hi > 0.0 else 0.0
-                    if target[i] > hi:
+            for i, (ti, qi, am, q_hi, q_lo) in enumerate(zip(target, q, a_max, self._qhil, self._qlol)):
+                if ti > 0.0:
+                    room = q_hi - qi
+                    hi = math.sqrt(am * room) if room > 0.0 else 0.0
+                    if ti > hi:
                         target[i], limited = hi, True
-                elif target[i] < 0.0:
-                    lo = -math.sqrt(a_max[i] * room_lo) if room_lo > 0.0 else 0.0
-                    if target[i] < lo:
+                elif ti < 0.0:
+                    room = qi - q_lo
+                    lo = -math.sqrt(am * room) if room > 0.0 else 0.0
+                    if ti < lo:
                         target[i], limited = lo, True
-        peak = max(abs(t) / vm for t, vm in zip(target, v_max))
+        peak = max([abs(t) / vm for t, vm in zip(target, v_max)])
         if peak > 1.0:  # (b) one factor for the whole vector
             target = [t / peak for t in target]
             limited = True
-        v0, a0 = self._v, self._a
+        v0 = self._v
         d = [t - v for t, v in zip(target, v0)]
-        ratio = max(abs(di) / (am * dt) for di, am in zip(d, a_max))
+        ratio = max([abs(di) / (am * dt) for di, am in zip(d, a_max)])
         scale = 1.0 if ratio <= 1.0 else 1.0 / ratio  # (c1) one factor: the change keeps its direction
-        v_new, a_new = [0.0] * n, [0.0] * n
-        for i in range(n):  # (c2) per joint
-            ji, ami, vmi, vi, ai, di = j_max[i], a_max[i], v_max[i], v0[i], a0[i], d[i]
+        v_new, a_new = [], []
+        sqrt = math.sqrt
+        for ji, two_j, ami, vmi, vi, ai, di in zip(self._jl, self._2jl, a_max, v_max, v0, self._a, d):  # (c2)
             jdt = ji * dt
+            jdt2 = jdt * jdt
             a_goal = scale * di / dt
             c = abs(di) / dt  # soft: no overshoot of the target (discrete jerk-limited stop)
             if c <= jdt:
                 b = c
             else:
-                k = math.floor(0.5 * (math.sqrt(1.0 + 8.0 * c / jdt) - 1.0))
+                k = math.floor(0.5 * (sqrt(1.0 + 8.0 * c / jdt) - 1.0))
                 b = (c + 0.5 * jdt * k * (k + 1.0)) / (k + 1.0)
-            a_soft = math.copysign(min(abs(a_goal), b), di)
-            # hard: jerk, acceleration, and v + a dt + max(a, 0)^2 / (2 j) <= v_max (and mirror)
-            room_up, room_dn = vmi - vi, vmi + vi
-            hi = math.sqrt(jdt * jdt + 2.0 * ji * (room_up if room_up > 0.0 else 0.0)) - jdt
-            hi = min(ai + jdt, ami, hi)
-            lo = jdt - math.sqrt(jdt * jdt + 2.0 * ji * (room_dn if room_dn > 0.0 else 0.0))
-            lo = max(ai - jdt, -ami, lo)
+            a_soft = abs(a_goal)
+            if b < a_soft:
+                a_soft = b
+            a_soft = math.copysign(a_soft, di)
+            # hard: jerk, acceleration, and v + a dt + max(a, 0)^2 / (2 j) <= v_max (and mirror);
+            # hi = min(a_prev + j dt, a_max, braking bound), lo = max(a_prev - j dt, -a_max, mirror)
+            room = vmi - vi
+            bound = sqrt(jdt2 + two_j * (room if room > 0.0 else 0.0)) - jdt
+            hi = ai + jdt
+            if ami < hi:
+                hi = ami
+            if bound < hi:
+                hi = bound
+            room = vmi + vi
+            bound = jdt - sqrt(jdt2 + two_j * (room if room > 0.0 else 0.0))
+            lo = ai - jdt
+            if -ami > lo:
+                lo = -ami
+            if bound > lo:
+                lo = bound
             if lo > hi:  # rounding guard: never in exact arithmetic
                 lo = hi
             a = lo if a_soft < lo else (hi if a_soft > hi else a_soft)
@@ -294,7 +323,8 @@ class Clik:
                 limited = True
             v = vi + a * dt
             v = -vmi if v < -vmi else (vmi if v > vmi else v)
-            v_new[i], a_new[i] = v, (v - vi) / dt
+            v_new.append(v)
+            a_new.append((v - vi) / dt)
         self._v, self._a = v_new, a_new
         out = np.array(v_new)
         out.setflags(write=False)

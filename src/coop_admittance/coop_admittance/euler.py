@@ -67,7 +67,7 @@ def _floats(name: str, value: object, size: int) -> list[float]:
             raise ConfigurationError(name, value, f"a numeric sequence of length {size}") from exc
         if len(out) != size:
             raise ShapeError(name, value, f"shape ({size},), got length {len(out)}")
-    if not all(math.isfinite(v) for v in out):
+    if not (math.isfinite(sum(out)) or all(math.isfinite(v) for v in out)):  # a finite sum: finite entries
         raise ConfigurationError(name, value, "finite entries (no NaN or inf)")
     return out
 
@@ -81,6 +81,18 @@ def T(phi: object) -> np.ndarray:
     _, p, y = _floats("phi", phi, 3)
     cp, sp, cy, sy = math.cos(p), math.sin(p), math.cos(y), math.sin(y)
     return np.array([[cy * cp, -sy, 0.0], [sy * cp, cy, 0.0], [-sp, 0.0, 1.0]])
+
+
+def rotation(phi: object) -> np.ndarray:
+    """R(phi) = Rz(yaw) Ry(pitch) Rx(roll) (3, 3) on Python floats: the per-cycle twin of
+    :func:`coop_estimator.spatial.rpy_to_matrix` (same formula; equal up to the last bit of the
+    trigonometric functions, which numpy and ``math`` may round differently).
+
+    Args:
+        phi: (3,) [rad] Euler angles [roll, pitch, yaw].
+    """
+    r, p, y = _floats("phi", phi, 3)
+    return np.array(_rot(_trig(r, p, y))).reshape(3, 3)
 
 
 def T_dot(phi: object, phi_dot: object) -> np.ndarray:
@@ -206,8 +218,11 @@ def _mv(R: Mat9, v: Vec3) -> Vec3:
 
 def _mm(A: Mat9, B: Mat9) -> Mat9:
     """A B."""
-    return tuple(A[3 * i] * B[k] + A[3 * i + 1] * B[3 + k] + A[3 * i + 2] * B[6 + k]
-                 for i in range(3) for k in range(3))  # type: ignore[return-value]
+    a0, a1, a2, a3, a4, a5, a6, a7, a8 = A
+    b0, b1, b2, b3, b4, b5, b6, b7, b8 = B
+    return (a0 * b0 + a1 * b3 + a2 * b6, a0 * b1 + a1 * b4 + a2 * b7, a0 * b2 + a1 * b5 + a2 * b8,
+            a3 * b0 + a4 * b3 + a5 * b6, a3 * b1 + a4 * b4 + a5 * b7, a3 * b2 + a4 * b5 + a5 * b8,
+            a6 * b0 + a7 * b3 + a8 * b6, a6 * b1 + a7 * b4 + a8 * b7, a6 * b2 + a7 * b5 + a8 * b8)
 
 
 def _cross(a: Vec3, b: Vec3) -> Vec3:

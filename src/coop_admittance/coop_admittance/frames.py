@@ -109,13 +109,13 @@ class BaseFrame:
         px, py, pz, r, p, y = _floats("x", x, 6)
         xd = _floats("x_dot", x_dot, 6)
         t = _trig(r, p, y)
-        R, Rw = self._R_bw, _rot(t)
-        tb = self._t_bw
-        out = np.eye(4)
-        out[:3, :3] = np.reshape(_mm(R, Rw), (3, 3))
-        out[:3, 3] = np.add(_mv(R, (px, py, pz)), tb)
+        R = self._R_bw
+        r0, r1, r2, r3, r4, r5, r6, r7, r8 = _mm(R, _rot(t))
+        p0, p1, p2 = _mv(R, (px, py, pz))
+        t0, t1, t2 = self._t_bw
+        T = np.array([[r0, r1, r2, p0 + t0], [r3, r4, r5, p1 + t1], [r6, r7, r8, p2 + t2], [0.0, 0.0, 0.0, 1.0]])
         twist = np.array(_mv(R, (xd[0], xd[1], xd[2])) + _mv(R, _omega(t, (xd[3], xd[4], xd[5]))))
-        return out, twist
+        return T, twist
 
     # --------------------------------------------------------------------------- internals
     @staticmethod

@@ -199,14 +199,17 @@ class ObjectModel:
         b0 = i00 * a0 + i01 * a1 + i02 * a2 + w1 * l2 - w2 * l1   # I_b E_dot phi_dot + omega_b x I_b omega_b
         b1 = i10 * a0 + i11 * a1 + i12 * a2 + w2 * l0 - w0 * l2
         b2 = i20 * a0 + i21 * a1 + i22 * a2 + w0 * l1 - w1 * l0
-        # I E columns, then E^T (I E)
-        q0 = (i00, i10, i20)
-        q1 = (i01 * e11 + i02 * e21, i11 * e11 + i12 * e21, i21 * e11 + i22 * e21)
-        q2 = (i00 * e02 + i01 * e12 + i02 * e22, i10 * e02 + i11 * e12 + i12 * e22, i20 * e02 + i21 * e12 + i22 * e22)
-        cols = (q0, q1, q2)
-        E_cols = ((1.0, 0.0, 0.0), (0.0, e11, e21), (e02, e12, e22))   # columns of E = rows of E^T
-        M9 = tuple(E_cols[a][0] * cols[b][0] + E_cols[a][1] * cols[b][1] + E_cols[a][2] * cols[b][2]
-                   for a in range(3) for b in range(3))
+        # columns of I E (column 0 of E is e_x), then E^T (I E); the terms multiplied by the 0 and 1
+        # entries of E are left out (exact: at most the sign of a zero differs)
+        q00, q01, q02 = i00, i10, i20
+        q10, q11, q12 = i01 * e11 + i02 * e21, i11 * e11 + i12 * e21, i21 * e11 + i22 * e21
+        q20 = i00 * e02 + i01 * e12 + i02 * e22
+        q21 = i10 * e02 + i11 * e12 + i12 * e22
+        q22 = i20 * e02 + i21 * e12 + i22 * e22
+        M9 = (q00, q10, q20,
+              e11 * q01 + e21 * q02, e11 * q11 + e21 * q12, e11 * q21 + e21 * q22,
+              e02 * q00 + e12 * q01 + e22 * q02, e02 * q10 + e12 * q11 + e22 * q12,
+              e02 * q20 + e12 * q21 + e22 * q22)
         c3 = (b0, e11 * b1 + e21 * b2, e02 * b0 + e12 * b1 + e22 * b2)   # E^T b
         return M9, c3, t
 

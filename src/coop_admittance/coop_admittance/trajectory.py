@@ -113,6 +113,7 @@ class ArcTrajectory:
         object.__setattr__(self, "_c", tuple((start[:3] + self.radius * u).tolist()))
         object.__setattr__(self, "_d0", tuple(d0.tolist()))
         object.__setattr__(self, "_b", tuple(np.cross(axis, d0).tolist()))
+        object.__setattr__(self, "_phi0", tuple(start[3:].tolist()))
 
     @property
     def centre(self) -> np.ndarray:
@@ -169,7 +170,7 @@ class ArcTrajectory:
         (c0, c1, c2), (d0, d1, d2), (b0, b1, b2) = self._c, self._d0, self._b
         t0, t1, t2 = -sa * d0 + ca * b0, -sa * d1 + ca * b1, -sa * d2 + ca * b2   # d p / d alpha
         n0, n1, n2 = -ca * d0 - sa * b0, -ca * d1 - sa * b1, -ca * d2 - sa * b2   # d2 p / d alpha2
-        r, p, y = self.start[3:].tolist()
+        r, p, y = self._phi0
         ad2 = ad * ad
         out = np.array([
             (c0 + ca * d0 + sa * b0, c1 + ca * d1 + sa * b1, c2 + ca * d2 + sa * b2, r, p, y + self.rotation * s),

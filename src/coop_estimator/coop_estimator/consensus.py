@@ -133,6 +133,7 @@ class ConsensusBank:
         self._banks = np.zeros((n_i, n, 6))       # last bank of each in-neighbour
         self._stamps = np.full(n_i, -np.inf)       # [s] stamp of that bank
         self._heard = np.zeros(n_i)                # 1.0 once a bank has been accepted
+        self._n_heard = 0.0                        # = self._heard.sum()
         self._last_stamp: float | None = None
         self._updates = 0
         self._saturated = 0
@@ -215,7 +216,9 @@ class ConsensusBank:
                                       f"stamp {stamp:.9f} s < last accepted {self._stamps[row]:.9f} s")
         self._banks[row] = arr  # copies into the bank's own storage
         self._stamps[row] = stamp
-        self._heard[row] = 1.0
+        if not self._heard[row]:
+            self._heard[row] = 1.0
+            self._n_heard = float(self._heard.sum())
 
     def update(self, own_wrench: object, stamp_s: float) -> np.ndarray:
         """One consensus step at ``stamp_s`` [s] with robot i's measured wrench.
@@ -246,8 +249,14 @@ class ConsensusBank:
                 self._saturated += 1
             a = self._a_max
         # eq (11), forward Euler: est += a * sum_j (bank_j - est), over the neighbours heard from
-        total = (self._heard @ self._banks.reshape(self._n_i, -1)).reshape(self._n, 6)
-        self._est += a * (total - self._heard.sum() * self._est)
+        if self._n_heard == 1.0 and self._n_i == 1:  # one neighbour: the weighted sum is its bank (exact)
+            total = self._banks[0]
+        else:
+            total = (self._heard @ self._banks.reshape(self._n_i, -1)).reshape(self._n, 6)
+        step = self._n_heard * self._est
+        np.subtract(total, step, out=step)
+        step *= a
+        self._est += step
         self._est[self._i] = h_i  # eq (15): own entry is the measurement
         self._last_stamp = stamp
         self._updates += 1
@@ -262,6 +271,15 @@ class ConsensusBank:
         ages = {j: float(now - self._stamps[r]) for j, r in self._row.items()}
         stale = tuple(j for j in self._nbrs if ages[j] > self._timeout)
         return Staleness(now_s=now, ages=MappingProxyType(ages), stale=stale, timeout_s=self._timeout)
+
+    def stale_neighbours(self, now_s: float) -> tuple[int, ...]:
+        """``staleness(now_s).stale`` without the report (the per-cycle check): the in-neighbours,
+        ascending, whose last bank is older than the timeout at ``now_s`` [s]."""
+        now = _finite_float(now_s)
+        if now is None:
+            raise ConfigurationError("now_s", now_s, "a finite time")
+        timeout = self._timeout
+        return tuple(j for j, stamp in zip(self._nbrs, self._stamps.tolist()) if now - stamp > timeout)
 
     def ages(self, now_s: float | None = None) -> Mapping[int, float]:
         """In-neighbour id -> age [s] of its last bank at ``now_s`` (``inf`` if never heard)."""
@@ -286,7 +304,7 @@ def _wrench(name: str, value: object) -> np.ndarray:
     """A finite (6,) float copy (fast path for float arrays, full checks otherwise)."""
     if isinstance(value, np.ndarray) and value.shape == (6,):
         arr = value.astype(np.float64, copy=True)
-        if not np.isfinite(arr).all():
+        if not math.isfinite(sum(arr.tolist())) and not np.isfinite(arr).all():  # finite sum: finite entries
             raise ConfigurationError(name, value, "finite entries (no NaN or inf)")
         return arr
     return as_array(name, value, (6,))  # raises ShapeError / ConfigurationError

@@ -28,6 +28,22 @@ def dead_zone(w: np.ndarray, delta: np.ndarray) -> np.ndarray:
     return np.sign(w) * np.maximum(np.abs(w) - delta, 0.0)
 
 
+def dead_zone_floats(w: list[float], delta: list[float]) -> list[float]:
+    """:func:`dead_zone` on Python floats (the per-cycle path of the admittance filters): the same
+    operations with numpy's sign (0 for +-0, NaN for NaN), hence the same results bit for bit.
+
+    No validation; ``w`` and ``delta`` of equal length, delta >= 0.
+    """
+    out = []
+    for wj, dj in zip(w, delta):
+        m = abs(wj) - dj
+        if not m > 0.0:
+            m = m if m != m else 0.0  # max(m, 0), NaN kept as np.maximum does
+        s = 1.0 if wj > 0.0 else (-1.0 if wj < 0.0 else (0.0 if wj == 0.0 else wj))
+        out.append(s * m)
+    return out
+
+
 @dataclass(frozen=True)
 class DeadZone:
     """A validated per-axis dead-zone for (6,) wrenches [N, N m].

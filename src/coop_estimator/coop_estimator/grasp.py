@@ -15,15 +15,21 @@ Cost: a :class:`Grasp` stores G (6 x 6N) and (G G^T)^-1 (6 x 6); building it and
 is O(N) time and memory. No 6N x 6N matrix (``G^+ G``, ``V V^+``) is ever formed on the run-time
 path: ``V V^+ = I - G^+ G`` (both are the orthogonal projector onto null(G)), so
 ``h_I = h_e - G^T (G G^T)^-1 (G h_e)``.
+
+Per control cycle the sticks turn with the object, ``r_k = R_world_obj p_k`` with constant
+``p_k`` (the grasp offsets in object axes): :class:`ObjectGrasp` precomputes the split in object
+axes once and applies it with two rotations per cycle (one small product, no inverse).
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from coop_estimator.errors import ConfigurationError, NumericalError
+from coop_estimator.small_linalg import inverse
 from coop_estimator.validation import as_array, as_int_in_range, as_vector
 
 #: largest accepted condition number of G A G^T (weighted pseudo-inverse).
@@ -42,10 +48,53 @@ def _skews(r: np.ndarray) -> np.ndarray:
 def _wrenches(name: str, value: object, n: int) -> np.ndarray:
     """A finite (n, 6) float array (validated; not copied when already float64)."""
     if isinstance(value, np.ndarray) and value.shape == (n, 6) and value.dtype == np.float64:
-        if not np.isfinite(value).all():
+        if not math.isfinite(float(value.sum())) and not np.isfinite(value).all():  # finite sum: finite entries
             raise ConfigurationError(name, value, "finite entries (no NaN or inf)")
         return value
     return as_array(name, value, (n, 6))
+
+
+def _sticks(value: object) -> np.ndarray:
+    """r (N, 3) as a finite read-only float copy (fast path of ``as_array(..., freeze=True)``)."""
+    if isinstance(value, np.ndarray) and value.ndim == 2 and value.shape[1] == 3 and value.dtype == np.float64:
+        r = value.copy()
+        if math.isfinite(float(r.sum())) or np.isfinite(r).all():  # a finite sum proves finite entries
+            r.setflags(write=False)
+            return r
+    return as_array("r", value, (None, 3), freeze=True)
+
+
+def _skew_basis() -> np.ndarray:
+    """(3, 9): row j is S(e_j) flattened, so that S(r) = (r @ basis).reshape(3, 3) for any r (3,)."""
+    basis = np.zeros((3, 3, 3))
+    for j in range(3):
+        e = np.zeros(3)
+        e[j] = 1.0
+        basis[j] = _skews(e[None, :])[0]
+    return basis.reshape(3, 9)
+
+
+_SKEW_BASIS = _skew_basis()
+_IDENTITY_BLOCKS: dict[int, np.ndarray] = {}   # N -> (6, N, 6) zeros with every G_k's identity blocks
+
+
+def _grasp_matrix(r: np.ndarray) -> np.ndarray:
+    """G (6, 6N) of the sticks r (N, 3), eq 4-5 (a new array).
+
+    The S(r_k) blocks come from one product with the constant skew basis; every entry is exactly
+    +-r_kj or 0 (one non-zero term per sum, products by +-1 and 0 are exact).
+    """
+    n = r.shape[0]
+    template = _IDENTITY_BLOCKS.get(n)
+    if template is None:
+        template = np.zeros((6, n, 6))
+        diag = np.arange(6)
+        template[diag, :, diag] = 1.0
+        template.setflags(write=False)
+        _IDENTITY_BLOCKS[n] = template
+    G = template.copy()
+    G[3:, :, :3] = (r @ _SKEW_BASIS).reshape(n, 3, 3).transpose(1, 0, 2)  # G[a, k, b] = S(r_k)[a - 3, b]
+    return G.reshape(6, 6 * n)
 
 
 @dataclass(frozen=True)
@@ -64,17 +113,10 @@ class Grasp:
     _gram_inv: np.ndarray = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
-        r = as_array("r", self.r, (None, 3), freeze=True)
-        n = as_int_in_range("len(r)", r.shape[0], 1)
-        G = np.zeros((6, n, 6))  # G[a, k, b] = (G_k)[a, b]
-        diag = np.arange(6)
-        G[diag, :, diag] = 1.0  # G_k = [[I, 0], [S(r_k), I]], eq (5)
-        x, y, z = r[:, 0], r[:, 1], r[:, 2]
-        G[3, :, 1], G[3, :, 2] = -z, y  # S(r_k) = [[0, -z, y], [z, 0, -x], [-y, x, 0]]
-        G[4, :, 0], G[4, :, 2] = z, -x
-        G[5, :, 0], G[5, :, 1] = -y, x
-        G = G.reshape(6, 6 * n)
-        gram_inv = np.linalg.inv(G @ G.T)  # (G G^T)^-1, 6x6, O(N) to form
+        r = _sticks(self.r)
+        as_int_in_range("len(r)", r.shape[0], 1)
+        G = _grasp_matrix(r)
+        gram_inv = inverse(G @ G.T)  # (G G^T)^-1, 6x6, O(N) to form
         for arr in (G, gram_inv):
             arr.setflags(write=False)
         object.__setattr__(self, "r", r)
@@ -161,6 +203,85 @@ class Grasp:
         h = _wrenches("h_e", h_e, self.n)
         y = self._gram_inv @ (self._G @ h.reshape(-1))  # (G G^T)^-1 h_o
         return h[i] - self._G[:, 6 * i: 6 * i + 6].T @ y
+
+
+@dataclass(frozen=True)
+class ObjectGrasp:
+    """Robot i's split of the team's wrenches (eq 16-17) for sticks that turn with the object.
+
+    The grasp offsets ``p_k`` (object axes, CoM to grasp point) are constant and the sticks are
+    ``r_k = R p_k`` with ``R = R_world_obj``. Since ``S(R p) = R S(p) R^T``, every block is
+    ``G_k = B G^o_k B^T`` with ``B = blkdiag(R, R)`` and ``G^o_k`` the block of ``p_k`` (eq 5 in
+    object axes), so ``G G^T = B G^o G^o^T B^T`` and, with the wrenches in object axes
+    ``h^o_k = B^T h_k``,
+
+        h_o          = B G^o h^o                                                     (eq 16)
+        ^i h_Ii      = h_i - G_i^T (G G^T)^-1 h_o = B (h^o_i - G^o_i^T (G^o G^o^T)^-1 G^o h^o)   (eq 17)
+
+    i.e. ``[B^T h_o; B^T ^i h_Ii] = W h^o`` with the constant ``W = [G^o; Gamma_i - G^o_i^T
+    (G^o G^o^T)^-1 G^o]`` (12, 6N), built once. Per cycle: the wrenches rotated into object axes,
+    one (12, 6N) product, the two results rotated back; O(N), no inverse. The results equal
+    :meth:`Grasp.object_wrench` and :meth:`Grasp.own_internal` on the sticks ``R p_k`` up to
+    round-off (the sums run in another order; tested to 1e-12 of the wrenches' scale).
+
+    Attributes:
+        p_obj_ee: (N, 3) [m] grasp points in object axes, from the CoM (read-only copy).
+        robot_id: i, in [0, N-1].
+    """
+
+    p_obj_ee: np.ndarray
+    robot_id: int
+    _W: np.ndarray = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        p = as_array("p_obj_ee", self.p_obj_ee, (None, 3), freeze=True)
+        n = as_int_in_range("len(p_obj_ee)", p.shape[0], 1)
+        i = as_int_in_range("robot_id", self.robot_id, 0, n - 1)
+        grasp = Grasp(p)  # object axes: R = I
+        G = grasp.G
+        own = -G[:, 6 * i: 6 * i + 6].T @ (grasp._gram_inv @ G)  # -G_i^T (G G^T)^-1 G, (6, 6N)
+        own[:, 6 * i: 6 * i + 6] += np.eye(6)                    # + Gamma_i
+        W = np.vstack([G, own])
+        W.setflags(write=False)
+        object.__setattr__(self, "p_obj_ee", p)
+        object.__setattr__(self, "robot_id", i)
+        object.__setattr__(self, "_W", W)
+
+    @property
+    def n(self) -> int:
+        """Number of end effectors N."""
+        return int(self.p_obj_ee.shape[0])
+
+    def split(self, R_world_obj: np.ndarray, h_e: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(h_o, ^i h_Ii) for the object orientation ``R_world_obj`` (eq 16, 17).
+
+        Args:
+            R_world_obj: (3, 3) float64 rotation of the object in world (the per-cycle path
+                checks its shape and finiteness, not its orthonormality).
+            h_e: (N, 6) [N, N m] wrenches on the object, world, row k about p_k (^i h_e, eq 15).
+
+        Returns:
+            h_o (6,) about the CoM and ^i h_Ii (6,) about p_i, world, read-only.
+
+        Raises:
+            ShapeError / ConfigurationError: wrong shape or non-finite entries (checked on the
+            result, to which NaN and inf propagate; the message names the input).
+        """
+        n = self.p_obj_ee.shape[0]
+        h, R = h_e, R_world_obj
+        if not (isinstance(h, np.ndarray) and h.shape == (n, 6) and h.dtype == np.float64):
+            h = as_array("h_e", h, (n, 6))
+        if not (isinstance(R, np.ndarray) and R.shape == (3, 3) and R.dtype == np.float64):
+            R = as_array("R_world_obj", R, (3, 3))
+        h_obj = h.reshape(2 * n, 3) @ R                   # rows f_k^T R = (R^T f_k)^T: object axes
+        y = self._W @ h_obj.reshape(-1)                   # [B^T h_o; B^T h_Ii]
+        out = (y.reshape(4, 3) @ R.T).reshape(2, 6)       # back to world
+        if not math.isfinite(float(out.sum())):           # NaN / inf in an input end up here
+            _wrenches("h_e", h, n)
+            as_array("R_world_obj", R, (3, 3))
+            raise ConfigurationError("split", out, "finite inputs")  # pragma: no cover - overflow only
+        out.setflags(write=False)
+        return out[0], out[1]
 
 
 @dataclass(frozen=True)

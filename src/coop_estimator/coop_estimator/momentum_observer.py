@@ -53,6 +53,7 @@ import numpy as np
 
 from coop_estimator.errors import ConfigurationError
 from coop_estimator.robot_model import RobotModel, RobotTerms
+from coop_estimator.small_linalg import solve_vector
 from coop_estimator.validation import as_diagonal_gain, as_positive, as_rotation, as_vector
 
 
@@ -129,6 +130,9 @@ class MomentumObserver:
         self.config = config
         self._gain = gain
         self._R = as_rotation("R_world_base", R_world_base)
+        self._gain_max = float(gain.max())
+        self._w = config.torque_weight
+        self._w_prev = 1.0 - config.torque_weight
         self._lam2_I = config.damping ** 2 * np.eye(6)
         self.reset()
 
@@ -139,6 +143,7 @@ class MomentumObserver:
         self._b = np.zeros(self.robot.n)
         self._tau = np.zeros(self.robot.n)
         self._r = np.zeros(self.robot.n)
+        self._r.setflags(write=False)
         self._saturated_steps = 0
 
     @property
@@ -164,37 +169,55 @@ class MomentumObserver:
         Raises:
             ShapeError / ConfigurationError: bad tau_J, or a stamp that does not increase.
         """
-        tau = as_vector("tau_J", tau_J, self.robot.n)
+        tau = _torques(tau_J, self.robot.n)
         stamp = _finite_float("stamp_s", stamp_s)
-        p = terms.M @ terms.qd
-        b = terms.C.T @ terms.qd - terms.g
+        qd = terms.qd
+        p = terms.M @ qd
+        b = terms.C.T @ qd - terms.g
         saturated = False
         if self._stamp is None:  # initialise: p(0), r(0) = 0
-            self._r = np.zeros(self.robot.n)
+            r = np.zeros(self.robot.n)
         else:
             dt = stamp - self._stamp
             if not dt > 0.0:
                 raise ConfigurationError("stamp_s", stamp_s, f"a time > the previous sample {self._stamp!r} s")
-            w = self.config.torque_weight
-            beta_bar = 0.5 * (b + self._b) + w * tau + (1.0 - w) * self._tau
-            raw = (p - self._p) / dt - beta_bar  # mean of pdot - beta over the interval
-            alpha = self._gain * dt
-            if np.any(alpha > 1.0):
-                alpha = np.minimum(alpha, 1.0)
+            beta_bar = 0.5 * (b + self._b)
+            beta_bar += self._w * tau
+            beta_bar += self._w_prev * self._tau
+            raw = (p - self._p) / dt
+            raw -= beta_bar  # mean of pdot - beta over the interval
+            if self._gain_max * dt > 1.0:  # = any(K_O dt > 1): rounding is monotonic
+                alpha = np.minimum(self._gain * dt, 1.0)
                 saturated = True
                 self._saturated_steps += 1
-            self._r = self._r + alpha * (raw - self._r)  # (R), recursive form
-        self._stamp, self._p, self._b, self._tau = stamp, p, b, tau
-        F = self.ee_wrench(terms.J, self._r)
-        h_world = np.concatenate([-(self._R @ F[:3]), -(self._R @ F[3:])])
-        out = [self._r.copy(), F, h_world]
-        for arr in out:
-            arr.setflags(write=False)
-        return WrenchEstimate(stamp_s=stamp, tau_ext=out[0], F_base=out[1], h_world=out[2], saturated=saturated)
+            else:
+                alpha = self._gain * dt
+            raw -= self._r
+            raw *= alpha
+            r = self._r + raw  # (R), recursive form: r + alpha (raw - r)
+        r.setflags(write=False)  # never written again: each step makes a new array
+        self._stamp, self._p, self._b, self._tau, self._r = stamp, p, b, tau, r
+        F = self.ee_wrench(terms.J, r)
+        h_world = np.empty(6)
+        np.matmul(self._R, F[:3], out=h_world[:3])
+        np.matmul(self._R, F[3:], out=h_world[3:])
+        np.negative(h_world, out=h_world)  # -[R f; R mu]
+        F.setflags(write=False)
+        h_world.setflags(write=False)
+        return WrenchEstimate(stamp_s=stamp, tau_ext=r, F_base=F, h_world=h_world, saturated=saturated)
 
     def ee_wrench(self, J: np.ndarray, tau_ext: np.ndarray) -> np.ndarray:
         """F = (J J^T + lambda^2 I)^-1 J tau_ext (6,), eq (DLS): wrench on the ee, J's axes."""
-        return np.linalg.solve(J @ J.T + self._lam2_I, J @ tau_ext)
+        return solve_vector(J @ J.T + self._lam2_I, J @ tau_ext)
+
+
+def _torques(value: object, n: int) -> np.ndarray:
+    """tau_J as a finite (n,) float array (a new array: stored as the previous sample)."""
+    if isinstance(value, np.ndarray) and value.shape == (n,) and value.dtype == np.float64:
+        arr = value.copy()
+        if math.isfinite(sum(arr.tolist())) or np.isfinite(arr).all():  # a finite sum proves finite entries
+            return arr
+    return as_vector("tau_J", value, n)  # raises ShapeError / ConfigurationError naming tau_J
 
 
 def _finite_float(name: str, value: object) -> float:

@@ -16,8 +16,8 @@ One :class:`RobotModel` per robot. :meth:`RobotModel.update` is called once per 
   (classical acceleration of the point, base axes), so that ``[pdd; omegadot] = J qdd + dJ_qd``.
 
 The terms are returned as one read-only :class:`RobotTerms` snapshot; the model keeps the last one
-in :attr:`RobotModel.terms`. Pinocchio's ``Data`` is created once and reused (its arrays are views
-into Eigen memory, so every returned array is a copy).
+in :attr:`RobotModel.terms`. Pinocchio's ``Data`` is created once and reused; the snapshot's arrays
+never alias it (Pinocchio returns its results as new arrays; :func:`_owned` copies anything else).
 
 Joint limits (:class:`JointLimits`): position from the URDF; velocity, acceleration, jerk and torque
 from the manufacturer's datasheet where known (Panda), otherwise stated choices (UR10, see
@@ -26,6 +26,7 @@ from the manufacturer's datasheet where known (Panda), otherwise stated choices 
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Mapping
@@ -146,9 +147,19 @@ class RobotTerms:
 
 
 def _frozen(arr: np.ndarray) -> np.ndarray:
-    out = arr.copy()  # Pinocchio returns float64 views into its Data
+    out = arr.copy()
     out.setflags(write=False)
     return out
+
+
+def _owned(arr: np.ndarray) -> np.ndarray:
+    """``arr`` itself if it owns its C-contiguous memory, else a C-contiguous copy.
+
+    Pinocchio's bindings return the matrices of its algorithms (``crba``, ``computeCoriolisMatrix``,
+    ``getFrameJacobian``, ...) as new arrays; only attributes such as ``data.M`` are views into the
+    Eigen memory that the next update overwrites. Snapshots must never alias that memory.
+    """
+    return arr if arr.flags.owndata and arr.flags.c_contiguous else arr.copy()
 
 
 class RobotModel:
@@ -177,7 +188,9 @@ class RobotModel:
         self._fid = model.getFrameId(ee_frame)
         self._n = model.nv
         self._zeros = np.zeros(self._n)
-        self._lower = np.tril_indices(self._n, -1)
+        lower = np.tril_indices(self._n, -1)
+        self._lower = np.ravel_multi_index(lower, (self._n, self._n))          # flat (i, j), i > j
+        self._upper = np.ravel_multi_index(lower[::-1], (self._n, self._n))    # flat (j, i)
         self.name = name
         self.ee_frame = ee_frame
         self.limits = limits
@@ -292,20 +305,21 @@ class RobotModel:
         qd = self._joint_vector("qd", qd)
         model, data, fid = self._model, self._data, self._fid
         pin.computeJointJacobians(model, data, q)  # forward kinematics + joint Jacobians
-        pin.updateFramePlacement(model, data, fid)
-        J = pin.getFrameJacobian(model, data, fid, _LWA)
-        M = np.array(pin.crba(model, data, q))
-        M[self._lower] = M.T[self._lower]  # CRBA guarantees only the upper triangle
-        C = pin.computeCoriolisMatrix(model, data, q, qd)
-        g = pin.computeGeneralizedGravity(model, data, q)
-        T = data.oMf[fid].homogeneous
+        T = _owned(pin.updateFramePlacement(model, data, fid).homogeneous)  # = data.oMf[fid]
+        J = _owned(pin.getFrameJacobian(model, data, fid, _LWA))
+        M = _owned(pin.crba(model, data, q))
+        Mf = M.reshape(-1)                   # a view: M is C-contiguous (_owned)
+        Mf[self._lower] = Mf[self._upper]    # CRBA guarantees only the upper triangle
+        C = _owned(pin.computeCoriolisMatrix(model, data, q, qd))
+        g = _owned(pin.computeGeneralizedGravity(model, data, q))
         dJ_qd = None
         if bias_acceleration:
             pin.forwardKinematics(model, data, q, qd, self._zeros)
-            dJ_qd = _frozen(pin.getFrameClassicalAcceleration(model, data, fid, _LWA).vector)
-        M.setflags(write=False)
-        self._terms = RobotTerms(q=q, qd=qd, T_base_ee=_frozen(T), J=_frozen(J), M=M, C=_frozen(C),
-                                 g=_frozen(g), dJ_qd=dJ_qd)
+            dJ_qd = _owned(pin.getFrameClassicalAcceleration(model, data, fid, _LWA).vector)
+            dJ_qd.setflags(write=False)
+        for arr in (J, M, C, g, T):
+            arr.setflags(write=False)
+        self._terms = RobotTerms(q=q, qd=qd, T_base_ee=T, J=J, M=M, C=C, g=g, dJ_qd=dJ_qd)
         return self._terms
 
     def _joint_vector(self, name: str, value: object) -> np.ndarray:
@@ -313,7 +327,8 @@ class RobotModel:
         if not isinstance(value, np.ndarray) or value.shape != (self._n,):
             return as_vector(name, value, self._n, freeze=True)  # slow path: full checks + message
         arr = value.astype(np.float64, copy=True)
-        if not np.isfinite(arr).all():
+        # a finite sum proves every entry finite; only a NaN/inf (or an overflowing sum) is looked at
+        if not math.isfinite(sum(arr.tolist())) and not np.isfinite(arr).all():
             raise ConfigurationError(name, value, "finite entries (no NaN or inf)")
         arr.setflags(write=False)
         return arr
