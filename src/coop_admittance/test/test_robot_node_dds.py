@@ -210,6 +210,35 @@ def test_closed_loop_with_the_bridge_in_lockstep(ros_domain, cell: Team) -> None
         assert "state FAULT" not in cell.log(f"robot_{k}") and "state HOLD" not in cell.log(f"robot_{k}")
 
 
+def test_estun_arms_in_lockstep_with_the_bridge_use_the_previous_cycle_s_wrist_reading(ros_domain,
+                                                                                      cell: Team) -> None:
+    """Seed 000's cell (2 UR10, CSP set-points, wrist F/T every 5 ms), 0.5 s: the bridge publishes a
+    cycle's F/T reading after that cycle's command, so each tick takes the previous one; lockstep
+    never waits in vain (no timeouts on either side) and the drives never see a following error."""
+    import yaml
+    from coop_bringup.scenario import scenario_from_mapping
+    from helpers.robot_team import WS
+    data = {"experiment": {"name": "pipe", "case": "p"}, "scene_file": "../scenes/ur10x2_pipe.yaml",
+            "team": {"k0": 100.0}, "controller": {"ft.bias_samples": 20}, "trajectory": {"type": "constant"},
+            "cases": {"p": {"external.enabled": False, "internal.enabled": False}}}
+    scenario = scenario_from_mapping(data, WS / "config" / "experiments" / "pipe.yaml")
+    scene = cell.tmp / "scene.yaml"
+    scene.write_text(yaml.safe_dump({"scene": scenario.scene_data}))
+    for k in range(2):
+        cell.start_robot(scenario.robot_parameters(k, "p", mode="lockstep"))
+    stats_file = cell.tmp / "bridge_stats.json"
+    cell.start_bridge(scenario.bridge_parameters(scene, mode="lockstep", duration_s=0.5, stats_file=str(stats_file)))
+    assert cell.wait("bridge", timeout=120) == 0, cell.log("bridge")
+    assert all(c == 0 for c in cell.stop_robots().values())
+    bridge = json.loads(stats_file.read_text())
+    assert bridge["lockstep_timeouts"] == 0
+    assert [(a["code"], a["missed_commands"], a["rejected_commands"]) for a in bridge["arms"]] == [("OK", 0, 0)] * 2
+    for k in range(2):
+        s = cell.robot_stats(k)
+        assert s["ticks"] == 100 and s["state"] == "RUNNING" and s["counters"]["lockstep_timeouts"] == 0
+        assert s["controller"]["wrist_missing"] == 1  # only the first tick has no earlier reading
+
+
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
 def test_signal_stops_the_node_with_exit_0(ros_domain, cell: Team, sig: signal.Signals) -> None:
     proc = cell.start_robot(board_team()[0])

@@ -1,0 +1,245 @@
+"""The robot node's shell in one process, without traffic: input checks by reason, lockstep gating
+and merging, the command re-check, the wrist reading choice, and the published messages (the
+publishers are replaced by recorders)."""
+
+from __future__ import annotations
+
+import array
+import copy
+import math
+
+import numpy as np
+import pytest
+import rclpy
+from builtin_interfaces.msg import Time
+from coop_msgs.msg import ArmState, JointCommand, WrenchBank
+from geometry_msgs.msg import WrenchStamped
+from rclpy.parameter import Parameter
+
+from coop_admittance.controller import State, TickResult
+from coop_admittance.robot_node import INVALID_REASONS, NODE_STAGES, RobotNode
+from helpers.robot_team import PANDA_READY, board_team, team
+
+DT_NS = 1_000_000
+
+
+class _Recorder:
+    """Stands in for a publisher: keeps what would have been published."""
+
+    def __init__(self) -> None:
+        self.messages: list = []
+
+    def publish(self, msg: object) -> None:
+        self.messages.append(copy.deepcopy(msg))  # the node reuses its message objects
+
+
+@pytest.fixture
+def context(ros_domain):
+    ctx = rclpy.Context()
+    rclpy.init(context=ctx, domain_id=ros_domain.domain_id)
+    try:
+        yield ctx
+    finally:
+        rclpy.try_shutdown(context=ctx)
+
+
+def make_node(context, params: dict) -> RobotNode:
+    overrides = [Parameter(name, value=value) for name, value in params.items()]
+    node = RobotNode(context=context, parameter_overrides=overrides)
+    node.cmd_pub, node.bank_pub, node.status_pub = _Recorder(), _Recorder(), _Recorder()
+    return node
+
+
+def _time(ns: int) -> Time:
+    return Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
+
+
+def bank(sender: int, s: int, n: int = 3, values: list[float] | None = None, team_size: int | None = None) -> WrenchBank:
+    msg = WrenchBank()
+    msg.header.stamp = _time(s * DT_NS)
+    msg.sender_id = sender
+    msg.seq = s + 1
+    msg.team_size = n if team_size is None else team_size
+    msg.wrenches = array.array("d", [0.0] * (6 * n) if values is None else values)
+    return msg
+
+
+def arm(k: int, s: int, q: list[float] = PANDA_READY, robot_id: int | None = None) -> ArmState:
+    msg = ArmState()
+    msg.header.stamp = _time(s * DT_NS)
+    msg.robot_id = k if robot_id is None else robot_id
+    msg.seq = s
+    js = msg.joint_state
+    js.position = array.array("d", q)
+    js.velocity = array.array("d", [0.0] * len(q))
+    js.effort = array.array("d", [0.0] * len(q))
+    return msg
+
+
+def test_each_bad_bank_is_dropped_and_counted_by_reason(context) -> None:
+    """Robot 1 of a 4-robot graph hears robots 0 and 3 (edges 0->1, 1->2, 2->0, 2->3, 3->1)."""
+    p = team(4, [(0, 1), (1, 2), (2, 0), (2, 3), (3, 1)], **{"consensus.k0": 400.0})[1]
+    node = make_node(context, p)
+    try:
+        node._on_arm_state(arm(1, 10))
+        good = bank(0, 9, 4)
+        cases = [
+            (bank(9, 9, 4), "bank_unknown_sender"),
+            (bank(2, 9, 4), "bank_not_in_neighbour"),
+            (bank(3, 9, 4), "bank_sender_mismatch"),          # robot 3's bank on robot 0's topic
+            (bank(0, 9, 4, team_size=3), "bank_team_size"),
+            (bank(0, 9, 4, values=[0.0] * 18), "bank_wrong_size"),
+            (bank(0, 9, 4, values=[0.0] * 23 + [math.nan]), "bank_non_finite"),
+            (bank(0, 9, 4, values=[math.inf] + [0.0] * 22 + [-math.inf]), "bank_non_finite"),
+            (bank(0, 10 + 51, 4), "bank_stamp_future"),       # > own arm + 50 ms
+        ]
+        for msg, reason in cases:
+            before = dict(node.invalid)
+            node._on_bank(0, msg)
+            assert node.invalid[reason] == before[reason] + 1, reason
+        assert node._sets == {} and node._bank_ns[0] == -1   # none reached the synchronizer
+        node._on_bank(0, good)
+        node._on_bank(0, bank(0, 8, 4))
+        assert node.invalid["bank_stamp_backwards"] == 1
+        node._on_bank(0, bank(0, 10 + 50, 4))                   # exactly the timeout ahead: accepted
+        assert node._bank_ns[0] == 60 * DT_NS
+        assert node.counters["invalid_messages"] == 9 == sum(node.invalid.values())
+        assert set(node.invalid) == set(INVALID_REASONS)
+    finally:
+        node.destroy_node()
+
+
+def test_bad_arm_samples_are_dropped_or_answered_with_hold(context) -> None:
+    node = make_node(context, board_team()[1])  # robot 1 hears robot 0
+    try:
+        node._on_arm_state(arm(1, 5, robot_id=2))
+        assert node.invalid["arm_robot_id"] == 1 and node._pending is None
+        node._on_arm_state(arm(1, 5))
+        node._on_arm_state(arm(1, 5))                   # same stamp again: not after the previous
+        node._on_arm_state(arm(1, 4))
+        assert node.invalid["arm_stamp_backwards"] == 2
+        node.tick()                                     # a valid sample: WAITING (robot 0 not heard)
+        node._on_arm_state(arm(1, 6, q=PANDA_READY[:3]))
+        node.tick()
+        node._on_arm_state(arm(1, 7, q=[math.nan] + PANDA_READY[1:]))
+        node.tick()
+        assert node.invalid["arm_wrong_size"] == 1 and node.invalid["arm_non_finite"] == 1
+        cmds = node.cmd_pub.messages
+        assert [c.seq for c in cmds] == [5, 6, 7]       # every valid-stamped sample answered
+        assert all(c.mode == JointCommand.MODE_VELOCITY and len(c.values) == 7 for c in cmds)
+        assert all(np.all(np.isfinite(c.values)) for c in cmds)
+        assert node.controller.state is State.HOLD and "NaN" in node.controller.reason
+        statuses = node.status_pub.messages             # one per state change (WAITING, HOLD)
+        assert [s.state for s in statuses] == [State.WAITING, State.HOLD]
+        assert "values, expected 7" in statuses[1].reason and statuses[1].invalid_messages == 4
+        assert [b.seq for b in node.bank_pub.messages] == [1, 2, 3]   # banks stamped 5, 6, 7 ms
+        assert [b.header.stamp.nanosec for b in node.bank_pub.messages] == [5 * DT_NS, 6 * DT_NS, 7 * DT_NS]
+        node._on_arm_state(arm(1, 8))
+        node._on_arm_state(arm(1, 9))                   # realtime/late: the older one is never ticked
+        assert node.counters["missed_cycles"] == 1
+    finally:
+        node.destroy_node()
+
+
+def test_lockstep_waits_for_the_previous_banks_merges_exactly_them_and_stops_waiting_after_a_timeout(
+        context) -> None:
+    node = make_node(context, {**board_team()[1], "control.lockstep_wait_s": 0.05})
+    try:
+        node._on_arm_state(arm(1, 0))
+        assert node.ready_to_tick()                     # the first tick waits for nothing
+        node.tick()
+        node._on_arm_state(arm(1, 1))
+        assert not node.ready_to_tick()                 # needs robot 0's bank of t = 0
+        node._on_bank(0, bank(0, 0, values=[1.0] * 18))
+        node._on_bank(0, bank(0, 1, values=[2.0] * 18))  # t = 1 ms already there too (a fast neighbour)
+        assert node.ready_to_tick()
+        node.tick()
+        assert node._merged_ns == 0 and list(node._sets) == [DT_NS]   # exactly t_{k-1}; t_k kept
+        np.testing.assert_array_equal(node.controller.bank._banks[0], np.ones((3, 6)))
+        node._on_arm_state(arm(1, 2))
+        assert node.ready_to_tick()                     # the set of t = 1 ms is in
+        node.tick()
+        assert node._merged_ns == DT_NS and node.controller.state is State.RUNNING
+        node._on_arm_state(arm(1, 3))                   # robot 0 falls silent
+        assert not node.ready_to_tick()
+        node._pending_since -= 0.06                     # ... for longer than lockstep_wait_s
+        assert node.ready_to_tick() and node.counters["lockstep_timeouts"] == 1
+        node.tick()
+        node._on_arm_state(arm(1, 4))
+        assert node.ready_to_tick()                     # no more waiting while robot 0 is lost
+        node.tick()
+        node._on_bank(0, bank(0, 4))
+        node._on_arm_state(arm(1, 5))
+        assert node.ready_to_tick()
+        node.tick()
+        node._on_arm_state(arm(1, 6))
+        assert not node.ready_to_tick()                 # caught up: lockstep waits again
+    finally:
+        node.destroy_node()
+
+
+def test_commands_are_re_checked_against_the_limits(context) -> None:
+    node = make_node(context, board_team()[0])
+    try:
+        v_max = np.array(node.controller.model.limits.velocity)
+        zeros = np.zeros(6)
+
+        def result(cmd: np.ndarray | None) -> TickResult:
+            return TickResult(State.RUNNING, "", cmd, np.zeros((3, 6)), zeros, zeros, zeros, zeros, zeros, zeros,
+                              zeros, zeros, zeros, np.eye(4), 0.0)
+
+        inside = 0.5 * v_max
+        np.testing.assert_array_equal(node._command_values(result(inside)), inside)
+        out = node._command_values(result(np.array([10.0, -10.0, math.nan, 0.0, 0.0, math.inf, 0.1])))
+        np.testing.assert_array_equal(out, [v_max[0], -v_max[1], 0.0, 0.0, 0.0, 0.0, 0.1])
+        assert node.counters["command_clipped"] == 1
+        assert node._command_values(result(None)) is None
+    finally:
+        node.destroy_node()
+
+
+def test_the_wrist_reading_of_a_tick_is_the_newest_before_its_instant(context) -> None:
+    from coop_bringup.scenario import scenario_from_mapping
+    from helpers.robot_team import WS
+    data = {"experiment": {"name": "pipe"}, "scene_file": "../scenes/ur10x2_pipe.yaml", "team": {"k0": 100.0},
+            "trajectory": {"type": "constant"}, "cases": {"p": {"external.enabled": False}}}
+    sc = scenario_from_mapping(data, WS / "config" / "experiments" / "pipe.yaml")
+    node = make_node(context, sc.robot_parameters(0, "p"))
+    try:
+        assert node.controller.model.ee_frame == "coop_grasp"  # the tool centre point
+
+        def wrist(ms: int, fx: float) -> WrenchStamped:
+            w = WrenchStamped()
+            w.header.stamp = _time(ms * DT_NS)
+            w.wrench.force.x = fx
+            return w
+
+        for ms, fx in ((0, 1.0), (5, 2.0), (10, 3.0)):
+            node._on_wrist(wrist(ms, fx))
+        node._on_wrist(wrist(5, 9.0))
+        bad = wrist(15, 1.0)
+        bad.wrench.torque.z = math.nan
+        node._on_wrist(bad)
+        assert node.invalid["wrist_stamp_backwards"] == 1 and node.invalid["wrist_non_finite"] == 1
+        assert node._wrist_for(10 * DT_NS)[0] == 2.0    # newest strictly before t
+        assert node._wrist_for(10 * DT_NS) is None      # already used
+        assert node._wrist_for(15 * DT_NS)[0] == 3.0
+    finally:
+        node.destroy_node()
+
+
+def test_report_lists_counters_and_the_stages(context) -> None:
+    node = make_node(context, {**board_team()[1], "stats_file": "/dev/null"})
+    try:
+        node._on_bank(0, bank(0, 0))
+        for s in range(1, 30):
+            node._on_arm_state(arm(1, s))
+            node._on_bank(0, bank(0, s))
+            node.tick()
+        rep = node.report()
+        assert rep["ticks"] == 29 and rep["state"] == "RUNNING" and rep["robot_id"] == 1
+        assert set(rep["stage_us"]) == set(node.stats.columns) and set(NODE_STAGES) <= set(rep["stage_us"])
+        assert all(v["median"] >= 0.0 for v in rep["stage_us"].values())
+        assert rep["stage_us"]["tick"]["median"] > 0.0 and rep["stage_us"]["clik"]["median"] > 0.0
+    finally:
+        node.destroy_node()
