@@ -20,6 +20,7 @@ setup(
         'console_scripts': [
             'coop-bag = coop_bringup.bag.cli:main',
             'bag_recorder = coop_bringup.bag.recorder:main',
+            'coop-experiment = coop_bringup.experiment:main',
         ],
     },
 )

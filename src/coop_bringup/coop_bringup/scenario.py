@@ -8,8 +8,12 @@ A scenario holds everything one experiment needs::
     controller:   robot-node parameters shared by every robot (names of coop_admittance.robot_params)
     trajectory:   trajectory.* robot parameters without the prefix (type, radius, sweep, ...)
     cases:        {name: {robot parameter: value}}: the four case studies of seed 001 by default
-    recording:    ground_truth_divisor, status_divisor, extra_topics
-    metrics:      wrench_floor_N (normalization floor of the estimation errors)
+    recording:    ground_truth_divisor, status_divisor, extra_topics, start_settle_s, chunk_interval_s,
+                  queue_depth (see RECORDING_DEFAULTS)
+    bridge:       extra bridge_node parameters (lockstep_timeout_s, start_timeout_s, status_period_s,
+                  realtime_factor, realtime_max_lag, log_period_s); the others are set by the orchestrator
+    metrics:      wrench_floor_N (normalization floor of the wrench errors), t_start_s (start of the
+                  evaluation window; default control.warmup_s)
 
 The robot parameters that follow from the scene (ids, team size, models, hardware, NOMINAL base
 poses, object model and initial pose, grasp offsets, control period, wrist tool) are derived here,
@@ -40,6 +44,15 @@ DEFAULT_CASES: dict[str, dict[str, bool]] = {
     "internal": {"external.enabled": False, "internal.enabled": True},
     "full": {"external.enabled": True, "internal.enabled": True},
 }
+#: recording options and their defaults: bridge start_settle_s [s] (wall time between matching the
+#: controllers and the first step, during which the recorder subscribes to the bridge's topics),
+#: the recorder's chunk_interval [s] (the most a SIGKILL of the recorder loses) and queue_depth
+RECORDING_DEFAULTS: dict[str, Any] = {"ground_truth_divisor": 1, "status_divisor": 10, "extra_topics": [],
+                                      "start_settle_s": 2.0, "chunk_interval_s": 0.5, "queue_depth": 5000}
+#: bridge parameters a scenario may set (the orchestrator sets scene_file, mode, duration_s, stats_file,
+#: start_settle_s and ground_truth_rate_divisor)
+BRIDGE_OPTIONS = ("lockstep_timeout_s", "start_timeout_s", "status_period_s", "realtime_factor",
+                  "realtime_max_lag", "log_period_s")
 #: robot parameters that the scene determines (a scenario may not set them by hand)
 DERIVED = ("robot_id", "team_size", "robot.model", "robot.hardware", "robot.base_xyz", "robot.base_rpy",
            "control.period_s", "object.shape", "object.size", "object.mass", "object.cylinder_axis",
@@ -70,6 +83,7 @@ class Scenario:
     cases: dict[str, dict]
     recording: dict = field(default_factory=dict)
     metrics: dict = field(default_factory=dict)
+    bridge: dict = field(default_factory=dict)
 
     @property
     def n_robots(self) -> int:
@@ -124,7 +138,20 @@ class Scenario:
         """Parameters of the bridge node for this scenario."""
         divisor = int(self.recording.get("ground_truth_divisor", 1))
         return {"scene_file": str(scene_file), "mode": mode or self.mode, "ground_truth_rate_divisor": divisor,
-                **extra}
+                **self.bridge, **extra}
+
+    def recording_option(self, name: str) -> Any:
+        """A recording option (RECORDING_DEFAULTS) with its default."""
+        return self.recording.get(name, RECORDING_DEFAULTS[name])
+
+    def metrics_option(self, name: str) -> float:
+        """``wrench_floor_N`` [N] (default 1.0) or ``t_start_s`` [s] (default: the shared control.warmup_s)."""
+        if name == "t_start_s":
+            return float(self.metrics.get("t_start_s", self.shared.get("control.warmup_s",
+                                                                       ROBOT_SPEC["control.warmup_s"].default)))
+        if name == "wrench_floor_N":
+            return float(self.metrics.get("wrench_floor_N", 1.0))
+        raise ConfigurationError("metrics option", name, "wrench_floor_N or t_start_s")
 
 
 def load_scenario(path: str | Path) -> Scenario:
@@ -148,7 +175,7 @@ def scenario_from_mapping(data: Any, path: Path) -> Scenario:
     if not isinstance(data, Mapping):
         raise ConfigurationError("scenario", type(data).__name__, "a YAML mapping")
     _only(data, "", ("experiment", "scene", "scene_file", "team", "controller", "trajectory", "cases",
-                     "recording", "metrics"))
+                     "recording", "metrics", "bridge"))
     exp = _mapping(data, "experiment")
     _only(exp, "experiment", ("name", "description", "duration_s", "mode", "case"))
     name = str(exp.get("name", path.stem))
@@ -195,7 +222,8 @@ def scenario_from_mapping(data: Any, path: Path) -> Scenario:
     traj = _mapping(data, "trajectory")
     shared.update(_robot_params("trajectory", {f"trajectory.{k}": v for k, v in traj.items()}, strip="trajectory."))
     recording = _mapping(data, "recording")
-    _only(recording, "recording", ("ground_truth_divisor", "status_divisor", "extra_topics"))
+    _only(recording, "recording", tuple(RECORDING_DEFAULTS))
+    _check_recording(recording)
     if "status_divisor" in recording:
         shared["status.divisor"] = recording["status_divisor"]
     for name_, value in shared.items():
@@ -208,14 +236,44 @@ def scenario_from_mapping(data: Any, path: Path) -> Scenario:
     if case not in cases:
         raise ConfigurationError("experiment.case", case, f"one of {sorted(cases)}")
     metrics = _mapping(data, "metrics")
-    _only(metrics, "metrics", ("wrench_floor_N",))
+    _only(metrics, "metrics", ("wrench_floor_N", "t_start_s"))
+    for key in metrics:
+        value = metrics[key]
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not value >= 0:
+            raise ConfigurationError(f"metrics.{key}", value, "a number >= 0")
+    bridge = _mapping(data, "bridge")
+    _only(bridge, "bridge", BRIDGE_OPTIONS)
+    from coop_sim_bridge.params import PARAMS as BRIDGE_PARAMS
+    bridge_specs = {p.name: p for p in BRIDGE_PARAMS}
+    for key, value in list(bridge.items()):
+        try:
+            bridge[key] = bridge_specs[key].validate(value)
+        except ConfigurationError as exc:
+            raise ConfigurationError(f"bridge.{key}", value, exc.expected) from exc
     scenario = Scenario(path=path, name=name, description=str(exp.get("description", "")), duration_s=float(duration),
                         mode=mode, default_case=case, scene=scene, scene_data=scene_data, shared=shared, cases=cases,
-                        recording=dict(recording), metrics=dict(metrics))
+                        recording=dict(recording), metrics=dict(metrics), bridge=bridge)
     for c in cases:                       # every robot of every case must build (fails at load, not mid-run)
         for k in range(scenario.n_robots):
             scenario.robot_parameters(k, c)
     return scenario
+
+
+def _check_recording(recording: Mapping) -> None:
+    """Types and ranges of the ``recording`` options (errors name ``recording.<option>``)."""
+    checks = {"ground_truth_divisor": (int, 1, 100000), "status_divisor": (int, 1, 100000),
+              "start_settle_s": (float, 0.0, 60.0), "chunk_interval_s": (float, 0.01, 3600.0),
+              "queue_depth": (int, 1, 1_000_000)}
+    for key, value in recording.items():
+        if key == "extra_topics":
+            if not isinstance(value, list) or not all(isinstance(t, str) and t.startswith("/") for t in value):
+                raise ConfigurationError("recording.extra_topics", value, "a list of absolute topic names")
+            continue
+        kind, low, high = checks[key]
+        ok = not isinstance(value, bool) and isinstance(value, (int, float) if kind is float else int)
+        if not ok or not low <= value <= high:
+            raise ConfigurationError(f"recording.{key}", value, f"{'an integer' if kind is int else 'a number'} "
+                                     f"in [{low:g}, {high:g}]")
 
 
 def _mapping(data: Mapping, key: str) -> dict:

@@ -1,0 +1,180 @@
+"""``coop-experiment``: one command runs a cooperative-transport experiment with real processes and
+leaves a bag, numbers and figures.
+
+    coop-experiment run SCENARIO.yaml [--case CASE] [--mode lockstep|realtime] [--out DIR]
+                        [--duration S] [--force] [--no-progress]
+    coop-experiment compare SCENARIO.yaml --out DIR [--cases C ...] [--mode M] [--duration S] [--force]
+    coop-experiment report DIR
+    coop-experiment params SCENARIO.yaml [--case CASE] [--mode M] --out DIR
+
+``run`` starts the bridge, one robot node per robot and the recorder (each its own OS process,
+resolved like ``ros2 run``) in a fresh ROS_DOMAIN_ID, runs the trial and writes ``DIR/bag``,
+``DIR/metrics.json``, ``DIR/figures/*.png`` and ``DIR/report.md`` (layout: :mod:`coop_bringup.trial`).
+``compare`` runs every case into ``DIR/<case>/`` and writes ``DIR/comparison.{md,json}``, overlay
+figures and ``DIR/report.md``. ``report`` rebuilds metrics, figures and report from recorded runs
+(a run directory or a compare directory). ``params`` only writes the run directory's input files.
+
+Exit codes: 0 success; 1 a failed run (a process crashed or did not start; its name and last log
+lines are printed) or a bad scenario; 2 usage; 130 interrupted (Ctrl-C; every process was stopped).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+from typing import Sequence
+
+from coop_bringup.processes import ChildFailed
+from coop_bringup.scenario import Scenario, load_scenario
+from coop_bringup.trial import Interrupted, Progress, RunPlan, TrialError, prepare, run_trial
+from coop_estimator.errors import ConfigurationError, CoopError
+
+
+def _log(text: str) -> None:
+    print(text, file=sys.stderr, flush=True)
+
+
+def analyse(run_dir: Path, log: bool = True) -> dict:
+    """Metrics, figures and report of one recorded run directory; returns the metrics."""
+    from coop_bringup import figures, metrics, report
+
+    t0 = time.monotonic()
+    data = metrics.load_run(run_dir)
+    values = metrics.compute(data)
+    (run_dir / "metrics.json").write_text(json.dumps(values, indent=2, allow_nan=False))
+    paths = figures.case_figures(data, run_dir / "figures")
+    report.write_case_report(run_dir, values, paths)
+    if log:
+        _log(f"analysis: metrics, {len(paths)} figures and report.md in {time.monotonic() - t0:.1f} s")
+    return values
+
+
+def run_case(scenario: Scenario, out: Path, case: str | None, mode: str | None, duration: float | None,
+             force: bool, show_progress: bool, label: str = "") -> dict:
+    plan: RunPlan = prepare(scenario, out, case, mode, duration, overwrite=force)
+    _log(f"{label}{plan.case} ({plan.mode}, {plan.duration_s:g} s sim) -> {plan.out}")
+    progress = Progress(plan.duration_s, enabled=show_progress, label=label)
+    result = run_trial(plan, progress=progress, log=lambda t: _log(label + t))
+    _log(f"{label}{plan.case}: trial done in {result.wall_s.get('total', 0.0):.1f} s wall "
+         f"(trial {result.wall_s.get('trial', 0.0):.1f} s for {plan.duration_s:g} s sim)")
+    values = analyse(plan.out)
+    return values
+
+
+def _summary_lines(values: dict) -> list[str]:
+    from coop_bringup.report import key_numbers
+
+    return [f"  {name}: {text}" for name, text in key_numbers(values)]
+
+
+def cmd_run(ns: argparse.Namespace) -> int:
+    scenario = load_scenario(ns.scenario)
+    out = Path(ns.out) if ns.out else Path("out") / f"{scenario.name}_{ns.case or scenario.default_case}"
+    values = run_case(scenario, out, ns.case, ns.mode, ns.duration, ns.force, not ns.no_progress)
+    print("\n".join(_summary_lines(values)))
+    print(f"report: {out / 'report.md'}")
+    return 0
+
+
+def cmd_compare(ns: argparse.Namespace) -> int:
+    from coop_bringup import report
+
+    scenario = load_scenario(ns.scenario)
+    out = Path(ns.out)
+    cases = ns.cases or list(scenario.cases)
+    for c in cases:
+        if c not in scenario.cases:
+            raise ConfigurationError("--cases", c, f"cases of the scenario: {sorted(scenario.cases)}")
+    out.mkdir(parents=True, exist_ok=True)
+    for i, case in enumerate(cases):
+        run_case(scenario, out / case, case, ns.mode, ns.duration, ns.force, not ns.no_progress,
+                 label=f"[{i + 1}/{len(cases)}] ")
+    report.write_comparison(out, cases)
+    print(f"comparison: {out / 'comparison.md'}")
+    return 0
+
+
+def cmd_report(ns: argparse.Namespace) -> int:
+    from coop_bringup import report
+
+    root = Path(ns.dir)
+    if (root / "bag").is_dir():
+        values = analyse(root)
+        print("\n".join(_summary_lines(values)))
+        return 0
+    cases = sorted(p.name for p in root.iterdir() if (p / "bag").is_dir()) if root.is_dir() else []
+    if not cases:
+        raise ConfigurationError("DIR", str(root), "a run directory (with bag/) or a compare directory")
+    for case in cases:
+        analyse(root / case)
+    report.write_comparison(root, report.order_cases(cases))
+    print(f"comparison: {root / 'comparison.md'}")
+    return 0
+
+
+def cmd_params(ns: argparse.Namespace) -> int:
+    scenario = load_scenario(ns.scenario)
+    plan = prepare(scenario, ns.out, ns.case, ns.mode, ns.duration, overwrite=ns.force)
+    for name, spec in plan.children.items():
+        print(f"{name}: {' '.join(spec.argv)}")
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="coop-experiment", description=__doc__.split("\n\n")[0],
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    sub = parser.add_subparsers(dest="verb", required=True, metavar="{run,compare,report,params}")
+
+    def common(p: argparse.ArgumentParser, cases: bool = False) -> None:
+        p.add_argument("scenario", help="experiment scenario YAML (config/experiments/*.yaml)")
+        if not cases:
+            p.add_argument("--case", help="case study (default: the scenario's experiment.case)")
+        p.add_argument("--mode", choices=("lockstep", "realtime"), help="time mode (default: the scenario's)")
+        p.add_argument("--duration", type=float, metavar="S", help="simulated duration [s] (default: the scenario's)")
+        p.add_argument("--force", action="store_true", help="replace a previous run in the output directory")
+
+    p = sub.add_parser("run", help="run one case: bag, metrics.json, figures, report.md")
+    common(p)
+    p.add_argument("--out", metavar="DIR", help="run directory (default out/<scenario>_<case>)")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.set_defaults(func=cmd_run)
+
+    p = sub.add_parser("compare", help="run every case, then a comparison table and overlay figures")
+    common(p, cases=True)
+    p.add_argument("--out", metavar="DIR", required=True, help="output directory (one run directory per case)")
+    p.add_argument("--cases", nargs="+", metavar="CASE", help="cases to run (default: all of the scenario)")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.set_defaults(func=cmd_compare)
+
+    p = sub.add_parser("report", help="rebuild metrics, figures and report from recorded run(s)")
+    p.add_argument("dir", metavar="DIR", help="a run directory or a compare directory")
+    p.set_defaults(func=cmd_report)
+
+    p = sub.add_parser("params", help="write the run directory's input files (parameter files) only")
+    common(p)
+    p.add_argument("--out", metavar="DIR", required=True, help="run directory")
+    p.set_defaults(func=cmd_params)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of ``coop-experiment``; returns the exit code."""
+    ns = build_parser().parse_args(list(sys.argv[1:] if argv is None else argv))
+    try:
+        return int(ns.func(ns))
+    except Interrupted as exc:
+        _log(f"coop-experiment {ns.verb}: {exc}")
+        return 130
+    except ChildFailed as exc:
+        _log(f"coop-experiment {ns.verb}: run failed: {exc}")
+        return 1
+    except (TrialError, ConfigurationError, CoopError) as exc:
+        _log(f"coop-experiment {ns.verb}: {exc}")
+        return 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
