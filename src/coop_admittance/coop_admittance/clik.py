@@ -157,6 +157,8 @@ class Clik:
         self._vl, self._al, self._jl = self._v_max.tolist(), self._a_max.tolist(), self._j_max.tolist()
         self._kpl = self.config.kp.tolist()
         self._2jl = [2.0 * j for j in self._jl]  # 2 j_max, as the braking bound evaluates it first
+        self._dt_cached = -1.0
+        self._per_dt: list[tuple[float, float, float]] = []
         self._qlol, self._qhil = self._q_lo.tolist(), self._q_hi.tolist()
         self.reset()
 
@@ -281,14 +283,17 @@ class Clik:
             target = [t / peak for t in target]
             limited = True
         v0 = self._v
+        if dt != self._dt_cached:  # per-joint products with dt (the node's dt is constant: computed once)
+            self._dt_cached = dt
+            self._per_dt = [(am * dt, ji * dt, (ji * dt) * (ji * dt))
+                            for am, ji in zip(a_max, self._jl)]
+        per_dt = self._per_dt
         d = [t - v for t, v in zip(target, v0)]
-        ratio = max([abs(di) / (am * dt) for di, am in zip(d, a_max)])
+        ratio = max([abs(di) / am_dt for di, (am_dt, _, _) in zip(d, per_dt)])
         scale = 1.0 if ratio <= 1.0 else 1.0 / ratio  # (c1) one factor: the change keeps its direction
         v_new, a_new = [], []
         sqrt = math.sqrt
-        for ji, two_j, ami, vmi, vi, ai, di in zip(self._jl, self._2jl, a_max, v_max, v0, self._a, d):  # (c2)
-            jdt = ji * dt
-            jdt2 = jdt * jdt
+        for (_, jdt, jdt2), two_j, ami, vmi, vi, ai, di in zip(per_dt, self._2jl, a_max, v_max, v0, self._a, d):  # (c2)
             a_goal = scale * di / dt
             c = abs(di) / dt  # soft: no overshoot of the target (discrete jerk-limited stop)
             if c <= jdt:

@@ -377,3 +377,26 @@ def test_A_equal_identity_with_a_prescribed_wrench_settles() -> None:
         e_ss = (T_A(X0[3:] - e_ss[3:]).T @ h_o - BOARD.gravity_vector()) / np.array(SEED001_K_O)
     slow = float(np.min(np.array(SEED001_K_O) / np.array(SEED001_D_O)))
     np.testing.assert_allclose(X0 - out.x, e_ss, rtol=float(2 * np.exp(-slow * 60.0)), atol=1e-9)
+
+
+def test_state_accessors_and_copies() -> None:
+    """initialized / reference_pose agree with state; the state's arrays are copies of the filter's."""
+    ext = ExternalAdmittance(ExternalAdmittanceConfig.seed001(), BOARD)
+    assert not ext.initialized and np.isnan(ext.reference_pose).all() and np.isnan(ext.state.x).all()
+    ext.reset(X0)
+    assert not ext.initialized
+    np.testing.assert_array_equal(ext.reference_pose, X0)
+    h = np.array([1.0, -2.0, 7.848, 0.1, 0.0, -0.2])
+    for _ in range(5):
+        out = ext.step(X0, Z6, Z6, h, 1e-3)
+    state = ext.state
+    assert ext.initialized and state.initialized
+    np.testing.assert_array_equal(ext.reference_pose, out.x)
+    np.testing.assert_array_equal(state.x, out.x)
+    np.testing.assert_array_equal(state.x_dot, out.x_dot)
+    np.testing.assert_array_equal(state.x_ddot, out.x_ddot)
+    np.testing.assert_allclose(state.e, X0 - out.x, rtol=0, atol=1e-15)  # x_r = x_d - e
+    state.x[:] = 0.0
+    state.e[:] = 1.0
+    np.testing.assert_array_equal(ext.state.x, out.x)  # not aliased
+    np.testing.assert_array_equal(ext.state.e_dot, state.e_dot)

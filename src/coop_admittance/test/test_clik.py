@@ -199,3 +199,29 @@ def test_bad_arguments(panda) -> None:
         ClikConfig(kp=[1, 1, 1, 1, 1, 0])
     with pytest.raises(ConfigurationError, match="q_dot"):
         clik.reset(np.full(7, np.nan))
+
+
+def test_error_and_dt_cache_are_exact(panda: RobotModel) -> None:
+    """The pose error is [p_r - p; rotation_error(R_r, R)] bit for bit, and a step after a change
+    of dt equals the step of a fresh CLIK holding the same previous command and acceleration
+    (the per-dt products are recomputed, not reused)."""
+    rng = np.random.default_rng(23)
+    clik = Clik.from_model(panda)
+    q = Q_PANDA.copy()
+    for k in range(300):
+        terms = panda.update(q, np.zeros(7))
+        T_ref = terms.T_base_ee.copy()
+        T_ref[:3, 3] += rng.normal(0.0, 0.02, 3)
+        T_ref[:3, :3] = rpy_to_matrix(rng.normal(0.0, 0.05 if k % 7 else 1.5, 3)) @ T_ref[:3, :3]
+        twist = rng.normal(0.0, 0.05, 6)
+        dt = 1e-3 if k % 5 else float(rng.uniform(0.5e-3, 3e-3))
+        fresh = Clik.from_model(panda)
+        fresh._v, fresh._a = list(clik._v), list(clik._a)
+        got = clik.step_terms(terms, T_ref, twist, dt)
+        expected = fresh.step_terms(terms, T_ref, twist, dt)
+        np.testing.assert_array_equal(got.q_dot, expected.q_dot)
+        assert (got.scale, got.status, got.sigma_min, got.damping) == (expected.scale, expected.status,
+                                                                       expected.sigma_min, expected.damping)
+        np.testing.assert_array_equal(got.error[:3], T_ref[:3, 3] - terms.T_base_ee[:3, 3])
+        np.testing.assert_array_equal(got.error[3:], rotation_error(T_ref[:3, :3], terms.T_base_ee[:3, :3]))
+        q = q + got.q_dot * dt

@@ -122,3 +122,15 @@ def test_bad_inputs_raise_project_errors() -> None:
         euler.T_dot(np.zeros(3), "abc")
     with pytest.raises(ShapeError, match="x_dot"):
         euler.generalized_to_twist(np.zeros(3), np.zeros(5))
+
+
+def test_rotation_is_rpy_to_matrix() -> None:
+    """euler.rotation (floats) = spatial.rpy_to_matrix up to the trigonometric functions' last bit."""
+    rng = np.random.default_rng(31)
+    for _ in range(200):
+        phi = rng.uniform(-4.0, 4.0, 3)
+        np.testing.assert_allclose(euler.rotation(phi), rpy_to_matrix(phi), rtol=0, atol=4e-16)
+    with pytest.raises(ShapeError, match="phi"):
+        euler.rotation(np.zeros(4))
+    with pytest.raises(ConfigurationError, match="finite"):
+        euler.rotation([0.0, np.nan, 0.0])

@@ -204,6 +204,19 @@ class Grasp:
         y = self._gram_inv @ (self._G @ h.reshape(-1))  # (G G^T)^-1 h_o
         return h[i] - self._G[:, 6 * i: 6 * i + 6].T @ y
 
+    def split(self, h_e: object, i: int) -> tuple[np.ndarray, np.ndarray]:
+        """(h_o, ^i h_Ii) = (:meth:`object_wrench`, :meth:`own_internal`) in one pass (eq 16-17):
+        the same operations, h_o computed once. O(N).
+
+        Args:
+            h_e: (N, 6) robot i's collective estimate ^i h_e (eq 15).
+            i: the robot, in [0, N-1].
+        """
+        i = as_int_in_range("i", i, 0, self.n - 1)
+        h = _wrenches("h_e", h_e, self.n)
+        h_o = self._G @ h.reshape(-1)                                               # eq 16
+        return h_o, h[i] - self._G[:, 6 * i: 6 * i + 6].T @ (self._gram_inv @ h_o)  # eq 17
+
 
 @dataclass(frozen=True)
 class ObjectGrasp:
@@ -264,22 +277,17 @@ class ObjectGrasp:
             h_o (6,) about the CoM and ^i h_Ii (6,) about p_i, world, read-only.
 
         Raises:
-            ShapeError / ConfigurationError: wrong shape or non-finite entries (checked on the
-            result, to which NaN and inf propagate; the message names the input).
+            ShapeError / ConfigurationError: wrong shape or non-finite entries.
         """
         n = self.p_obj_ee.shape[0]
-        h, R = h_e, R_world_obj
-        if not (isinstance(h, np.ndarray) and h.shape == (n, 6) and h.dtype == np.float64):
-            h = as_array("h_e", h, (n, 6))
-        if not (isinstance(R, np.ndarray) and R.shape == (3, 3) and R.dtype == np.float64):
+        h = _wrenches("h_e", h_e, n)
+        R = R_world_obj
+        if not (isinstance(R, np.ndarray) and R.shape == (3, 3) and R.dtype == np.float64
+                and math.isfinite(float(R.sum()))):
             R = as_array("R_world_obj", R, (3, 3))
         h_obj = h.reshape(2 * n, 3) @ R                   # rows f_k^T R = (R^T f_k)^T: object axes
         y = self._W @ h_obj.reshape(-1)                   # [B^T h_o; B^T h_Ii]
         out = (y.reshape(4, 3) @ R.T).reshape(2, 6)       # back to world
-        if not math.isfinite(float(out.sum())):           # NaN / inf in an input end up here
-            _wrenches("h_e", h, n)
-            as_array("R_world_obj", R, (3, 3))
-            raise ConfigurationError("split", out, "finite inputs")  # pragma: no cover - overflow only
         out.setflags(write=False)
         return out[0], out[1]
 

@@ -251,3 +251,41 @@ def test_discrete_iteration_is_a_contraction_on_random_graphs() -> None:
             Lbar = graph.reduced_laplacian(k)
             assert np.linalg.eigvals(-Lbar).real.max() < 0.0
             assert np.abs(np.linalg.eigvals(np.eye(n - 1) - a * Lbar)).max() < 1.0
+
+
+def test_per_cycle_paths_equal_the_reference_formulas() -> None:
+    """update() (one-neighbour shortcut, in-place step) and stale_neighbours() against eq 11 / 15
+    and staleness() written out, bit for bit, on random rings and complete graphs with late,
+    missing and never-heard neighbours."""
+    rng = np.random.default_rng(33)
+    for n, topology in ((2, "directed_ring"), (5, "directed_ring"), (4, "bidirectional_ring"), (5, "complete")):
+        graph = CommunicationGraph.named(topology, n)
+        i = 1
+        nbrs = graph.in_neighbours(i)
+        k0 = 0.9 / (DT * len(nbrs))
+        bank = ConsensusBank.from_graph(graph, i, k0, DT, stale_timeout_s=0.004)
+        est, last = {j: np.zeros((n, 6)) for j in nbrs}, np.zeros((n, 6))
+        heard = {j: False for j in nbrs}
+        stamps = {j: -np.inf for j in nbrs}
+        t = 0.0
+        for step in range(300):
+            t += DT * (2.5 if step % 40 == 39 else 1.0)
+            for j in nbrs:
+                if step >= 3 * j and (step + j) % 6:
+                    est[j] = rng.normal(0.0, 4.0, (n, 6))
+                    bank.receive(j, t - DT, est[j])
+                    heard[j], stamps[j] = True, t - DT
+            h_i = rng.normal(0.0, 4.0, 6)
+            a = min(k0 * (DT if step == 0 else t - prev), 1.0 / len(nbrs))
+            total = sum((est[j] for j in nbrs if heard[j]), np.zeros((n, 6)))
+            expected = last + a * (total - float(sum(heard.values())) * last)  # eq 11
+            expected[i] = h_i                                                  # eq 15
+            got = bank.update(h_i, t)
+            if sum(heard.values()) <= 1:  # no sum of several banks: same operations
+                np.testing.assert_array_equal(got, expected)
+            else:
+                np.testing.assert_allclose(got, expected, rtol=0, atol=1e-12)
+            last, prev = got.copy(), t
+            now = t + 0.003 * (step % 3)
+            assert bank.stale_neighbours(now) == bank.staleness(now).stale
+            assert bank.stale_neighbours(now) == tuple(j for j in nbrs if now - stamps[j] > 0.004)

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from coop_estimator.deadzone import DeadZone, dead_zone
+from coop_estimator.deadzone import DeadZone, dead_zone, dead_zone_floats
 from coop_estimator.errors import ConfigurationError, ShapeError
 
 
@@ -48,3 +48,16 @@ def test_validation() -> None:
     with pytest.raises(ConfigurationError, match="finite"):
         dz(np.array([np.nan, 0, 0, 0, 0, 0]))
     assert not dz.delta.flags.writeable
+
+
+def test_float_kernel_is_the_array_formula_bit_for_bit() -> None:
+    """dead_zone_floats (the filters' per-cycle path) = dead_zone, signs of zeros and NaN included."""
+    rng = np.random.default_rng(5)
+    special = np.array([0.0, -0.0, np.nan, np.inf, -np.inf, 0.5, -0.5, 0.2, -0.2, 1e-300])
+    for k in range(2000):
+        w = rng.normal(0.0, 1.5, 6) if k % 2 else rng.choice(special, 6)
+        delta = rng.choice([0.0, 0.2, 0.5, 1.0], 6)
+        expected = dead_zone(w, delta)
+        got = np.array(dead_zone_floats(w.tolist(), delta.tolist()))
+        np.testing.assert_array_equal(got, expected)
+        np.testing.assert_array_equal(np.signbit(got), np.signbit(expected))

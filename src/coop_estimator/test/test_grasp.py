@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from coop_estimator.errors import ConfigurationError, NumericalError, ShapeError
-from coop_estimator.grasp import Grasp, WeightedGrasp
-from coop_estimator.spatial import shift_wrench, skew
+from coop_estimator.grasp import Grasp, ObjectGrasp, WeightedGrasp
+from coop_estimator.spatial import rpy_to_matrix, shift_wrench, skew
 
 SIZES = range(2, 9)
 ATOL = 1e-10  # wrenches of order 10 N on sticks of order 0.5 m: round-off level
@@ -155,3 +155,64 @@ def test_validation() -> None:
     g2 = Grasp.from_points(p, [0, 0, 0])
     p[0, 0] = 9.0  # not aliased
     assert g2.r[0, 0] == 0.5
+
+
+def test_grasp_matrix_blocks_are_exactly_eq_5() -> None:
+    """G built from the skew basis holds exactly +-r_kj, 0 and 1 (eq 5), for any N."""
+    rng = np.random.default_rng(40)
+    for n in (1, 2, 3, 7, 16):
+        grasp = Grasp(rng.normal(0.0, 0.5, (n, 3)))
+        for k in range(n):
+            expected = np.block([[np.eye(3), np.zeros((3, 3))], [skew(grasp.r[k]), np.eye(3)]])
+            np.testing.assert_array_equal(grasp.block(k), expected)
+
+
+def test_split_is_object_wrench_and_own_internal_bit_for_bit() -> None:
+    for n in (1, 2, 3, 8):
+        grasp, h_e = _random_case(n, 50 + n)
+        for i in range(n):
+            h_o, h_int = grasp.split(h_e, i)
+            np.testing.assert_array_equal(h_o, grasp.object_wrench(h_e))
+            np.testing.assert_array_equal(h_int, grasp.own_internal(h_e, i))
+
+
+@pytest.mark.parametrize("n", [1, 2, 3, 4, 8, 16])
+def test_object_grasp_equals_the_world_grasp(n: int) -> None:
+    """ObjectGrasp (constant split in object axes) = Grasp on the sticks R p_k, to round-off:
+    1e-12 of the wrenches' scale (measured ~2e-15)."""
+    rng = np.random.default_rng(60 + n)
+    p = rng.uniform(-0.6, 0.6, (n, 3))
+    for trial in range(20):
+        R = rpy_to_matrix(rng.uniform([-np.pi, -1.5, -np.pi], [np.pi, 1.5, np.pi]))
+        h_e = rng.normal(0.0, 10.0, (n, 6))
+        i = trial % n
+        h_o, h_int = ObjectGrasp(p, i).split(R, h_e)
+        grasp = Grasp(p @ R.T)
+        scale = np.abs(h_e).max()
+        np.testing.assert_allclose(h_o, grasp.object_wrench(h_e), rtol=0, atol=1e-12 * scale)
+        np.testing.assert_allclose(h_int, grasp.own_internal(h_e, i), rtol=0, atol=1e-12 * scale)
+        assert not h_o.flags.writeable and not h_int.flags.writeable
+
+
+def test_object_grasp_validation() -> None:
+    p = np.array([[0.0, 0.225, 0.0], [0.3, -0.225, 0.0], [-0.3, -0.225, 0.0]])
+    with pytest.raises(ConfigurationError, match="robot_id"):
+        ObjectGrasp(p, 3)
+    with pytest.raises(ShapeError, match="p_obj_ee"):
+        ObjectGrasp(p[:, :2], 0)
+    split = ObjectGrasp(p, 1)
+    h_e = np.ones((3, 6))
+    with pytest.raises(ShapeError, match="h_e"):
+        split.split(np.eye(3), h_e[:2])
+    with pytest.raises(ShapeError, match="R_world_obj"):
+        split.split(np.eye(4), h_e)
+    bad = h_e.copy()
+    bad[2, 4] = np.nan
+    with pytest.raises(ConfigurationError, match="h_e"):
+        split.split(np.eye(3), bad)
+    R = np.eye(3)
+    R[0, 1] = np.inf
+    with pytest.raises(ConfigurationError, match="R_world_obj"):
+        split.split(R, h_e)
+    p[0, 0] = 9.0  # not aliased
+    assert split.p_obj_ee[0, 0] == 0.0

@@ -171,3 +171,37 @@ def test_late_cycle_saturates_and_validation(panda: RobotModel) -> None:
     est = obs.update(Q_HOME, np.zeros(7), np.zeros(7), 0.2)
     with pytest.raises(ValueError):
         est.h_world[0] = 1.0
+
+
+def test_recursion_equals_the_reference_formula_bit_for_bit(panda: RobotModel) -> None:
+    """update_from_terms against the discrete scheme of the module docstring written out with numpy
+    (random states, torques and steps, including late steps with K_O dt > 1)."""
+    rng = np.random.default_rng(17)
+    cfg = MomentumObserverConfig(gain=np.array([40.0, 45.0, 50.0, 55.0, 60.0, 65.0, 70.0]), dt_nominal=DT,
+                                 damping=0.01, torque_weight=0.3)
+    R = rot_z(0.7)
+    obs = MomentumObserver(panda, cfg, R)
+    lam2_I = 0.01 ** 2 * np.eye(6)
+    t, prev, r = 0.0, None, np.zeros(7)
+    for k in range(200):
+        t += DT * (30.0 if k % 50 == 49 else rng.uniform(0.5, 1.5))
+        terms = panda.update(Q_HOME + rng.normal(0.0, 0.3, 7), rng.normal(0.0, 1.0, 7))
+        tau = terms.g + rng.normal(0.0, 3.0, 7)
+        est = obs.update_from_terms(terms, tau, t)
+        p = terms.M @ terms.qd
+        b = terms.C.T @ terms.qd - terms.g
+        if prev is not None:
+            p0, b0, tau0, t0 = prev
+            dt = t - t0
+            beta_bar = 0.5 * (b + b0) + 0.3 * tau + (1.0 - 0.3) * tau0
+            raw = (p - p0) / dt - beta_bar
+            alpha = np.minimum(cfg.gain * dt, 1.0)
+            r = r + alpha * (raw - r)
+            assert est.saturated == bool(np.any(cfg.gain * dt > 1.0))
+        prev = (p, b, tau, t)
+        F = np.linalg.solve(terms.J @ terms.J.T + lam2_I, terms.J @ r)
+        np.testing.assert_array_equal(est.tau_ext, r)
+        np.testing.assert_array_equal(est.F_base, F)
+        np.testing.assert_array_equal(est.h_world, np.concatenate([-(R @ F[:3]), -(R @ F[3:])]))
+        assert not (est.tau_ext.flags.writeable or est.F_base.flags.writeable or est.h_world.flags.writeable)
+    assert obs.saturated_steps == 4

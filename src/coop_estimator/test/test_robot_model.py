@@ -189,3 +189,21 @@ def test_gravity_vector_is_configurable() -> None:
     down = RobotModel.from_name("ur10", gravity_base=[0.0, 0.0, 9.81])
     q = np.array([0.1, -1.0, 1.2, -0.5, 0.3, 0.2])
     np.testing.assert_allclose(down.update(q, np.zeros(6)).g, -up.update(q, np.zeros(6)).g, atol=1e-12)
+
+
+@pytest.mark.parametrize("name", ["panda", "ur10"])
+def test_snapshots_never_alias_pinocchio_data(name: str) -> None:
+    """Every array of a snapshot keeps its values through later updates (the arrays Pinocchio
+    returns are used without a second copy only because they are new arrays), and M is exactly
+    symmetric (lower triangle copied from CRBA's upper one)."""
+    robot = RobotModel.from_name(name)
+    rng = np.random.default_rng(RNG_SEED + 5)
+    q, qd = _random_state(robot, rng)
+    first = robot.update(q, qd, bias_acceleration=True)
+    kept = {f: np.array(getattr(first, f)) for f in ("T_base_ee", "J", "M", "C", "g", "dJ_qd")}
+    np.testing.assert_array_equal(first.M, first.M.T)
+    for _ in range(3):
+        robot.update(*_random_state(robot, rng), bias_acceleration=True)
+        robot.ee_pose(_random_state(robot, rng)[0])
+    for f, value in kept.items():
+        np.testing.assert_array_equal(getattr(first, f), value)
