@@ -43,9 +43,10 @@ def analyse(run_dir: Path, log: bool = True) -> dict:
 
     t0 = time.monotonic()
     data = metrics.load_run(run_dir)
-    values = metrics.compute(data)
+    derived = metrics.derive(data)
+    values = metrics.compute(data, derived)
     (run_dir / "metrics.json").write_text(json.dumps(values, indent=2, allow_nan=False))
-    paths = figures.case_figures(data, run_dir / "figures")
+    paths = figures.case_figures(data, run_dir / "figures", derived)
     report.write_case_report(run_dir, values, paths)
     if log:
         _log(f"analysis: metrics, {len(paths)} figures and report.md in {time.monotonic() - t0:.1f} s")

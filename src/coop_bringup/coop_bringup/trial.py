@@ -189,7 +189,18 @@ def prepare(scenario: Scenario, out: str | Path, case: str | None = None, mode: 
                                         stats_file=str(out / "stats" / "bridge.json"))
     bridge.setdefault("start_timeout_s", 120.0)
     children[BRIDGE_NODE] = _node_spec(out, BRIDGE_NODE, "coop_sim_bridge", "bridge_node", bridge, may_finish=True)
-    return RunPlan(out, scenario, case, mode, duration, children, tuple(recorded))
+    plan = RunPlan(out, scenario, case, mode, duration, children, tuple(recorded))
+    (out / "run.json").write_text(json.dumps(plan_json(plan), indent=2))
+    return plan
+
+
+def plan_json(plan: RunPlan) -> dict[str, Any]:
+    """The part of ``run.json`` known before the trial (the metrics read their options from it)."""
+    s = plan.scenario
+    return {"scenario": s.name, "scenario_file": str(s.path), "case": plan.case, "mode": plan.mode,
+            "duration_s": plan.duration_s, "n_robots": s.n_robots, "timestep_s": s.scene.physics.timestep,
+            "metrics": {"wrench_floor_N": s.metrics_option("wrench_floor_N"), "t_start_s": s.metrics_option("t_start_s")},
+            "recorded_topics": list(plan.recorded), "commands": {n: list(c.argv) for n, c in plan.children.items()}}
 
 
 def _node_spec(out: Path, name: str, package: str, executable: str, params: dict, stop_order: int = 0,
@@ -293,13 +304,10 @@ class TrialResult:
     error: str = ""
 
     def to_json(self, plan: RunPlan) -> dict[str, Any]:
-        return {"scenario": plan.scenario.name, "scenario_file": str(plan.scenario.path), "case": plan.case,
-                "mode": plan.mode, "duration_s": plan.duration_s, "ok": self.ok, "error": self.error,
-                "domain_id": self.domain_id, "marker": self.marker, "sim_time_s": self.sim_time_s,
-                "wall_s": self.wall_s, "exit_codes": self.exit_codes,
-                "final_states": {str(k): v for k, v in self.final_states.items()},
-                "warnings": self.warnings, "recorded_topics": list(plan.recorded),
-                "commands": {n: list(c.argv) for n, c in plan.children.items()}}
+        return {**plan_json(plan), "ok": self.ok, "error": self.error, "domain_id": self.domain_id,
+                "marker": self.marker, "sim_time_s": self.sim_time_s, "wall_s": self.wall_s,
+                "exit_codes": self.exit_codes, "final_states": {str(k): v for k, v in self.final_states.items()},
+                "warnings": self.warnings}
 
 
 class _Graph:
