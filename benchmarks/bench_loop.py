@@ -18,8 +18,9 @@ Writes <out>/loop.json::
                                  status, response = arm sample arrival -> command published, take =
                                  message deserialization, callbacks (incl. sync), housekeeping, wait = idle)
     stage_us_lockstep            the same in lockstep
-    cpu_us_per_cycle             {process: CPU time (user + sys) per control cycle [us]} per run, and the
-                                 machine's capacity (cores * 1e6 / rate)
+    cpu_us_per_cycle             per run, while the bridge steps (start-up excluded, /proc samples):
+                                 {process: CPU time (user + sys) per control cycle [us], total, capacity =
+                                 cores * wall time per cycle, cores_busy = total / wall time per cycle}
     runs                         every run's bridge statistics, robot counters and CPU figures
     machine                      CPU count, load average before and after
 
@@ -89,7 +90,9 @@ def run(scenario: Any, case: str, mode: str, sim_s: float, factor: float, tmp: P
         rc: dict[str, int] = {}
         cpu: dict[str, float] = {}
         deadline = time.monotonic() + timeout_s
-        pid, status, usage = _wait(procs["bridge"], deadline)
+        samples: list[tuple[float, dict[str, float]]] = []
+        pid, status, usage = _wait(procs["bridge"], deadline, lambda: samples.append(_cpu_now(procs)))
+        t_exit = time.monotonic()
         rc["bridge"], cpu["bridge"] = status, _cpu_s(usage)
         for name, p in procs.items():
             if name != "bridge":
@@ -128,12 +131,46 @@ def run(scenario: Any, case: str, mode: str, sim_s: float, factor: float, tmp: P
            "log_dir": str(d)}
     out["cpu_us_per_cycle"]["total"] = sum(v for k, v in out["cpu_us_per_cycle"].items())
     out["cpu_us_per_cycle"]["capacity"] = (os.cpu_count() or 1) * 1e6 * wall / steps
+    # CPU while the bridge stepped (start-up excluded): /proc samples inside its run window
+    window = [(t, c) for t, c in samples if t_exit - wall + 0.2 <= t <= t_exit - 0.1]
+    if len(window) >= 2:
+        (ta, ca), (tb, cb) = window[0], window[-1]
+        cycles = steps * (tb - ta) / wall
+        loop = {name: 1e6 * (cb[name] - ca[name]) / cycles for name in ca if name in cb}
+        loop["total"] = sum(v for k, v in loop.items() if "/" not in k)
+        loop["capacity"] = (os.cpu_count() or 1) * 1e6 * (tb - ta) / cycles
+        loop["cores_busy"] = loop["total"] / (1e6 * (tb - ta) / cycles)
+        out["cpu_us_per_cycle_running"] = loop
     return out
 
 
-def _wait(p: subprocess.Popen, deadline: float) -> tuple[int, int, Any]:
-    """os.wait4 on the child (its exit status and resource usage) before ``deadline``; kills it after."""
+def _cpu_now(procs: dict[str, subprocess.Popen]) -> tuple[float, dict[str, float]]:
+    """(monotonic time, {process: CPU seconds so far, process + "/main": its Python thread's share})
+    from /proc/<pid>/task/<tid>/stat (utime + stime); the other threads are the middleware's
+    (Fast DDS receive/event threads, rcl)."""
+    tick = os.sysconf("SC_CLK_TCK")
+    out = {}
+    for name, p in procs.items():
+        total = main = 0.0
+        try:
+            for task in Path(f"/proc/{p.pid}/task").iterdir():
+                fields = (task / "stat").read_text().rsplit(")", 1)[1].split()
+                cpu = (int(fields[11]) + int(fields[12])) / tick
+                total += cpu
+                if task.name == str(p.pid):
+                    main = cpu
+        except (OSError, IndexError, ValueError):
+            continue
+        out[name], out[name + "/main"] = total, main
+    return time.monotonic(), out
+
+
+def _wait(p: subprocess.Popen, deadline: float, poll: Any = None) -> tuple[int, int, Any]:
+    """os.wait4 on the child (its exit status and resource usage) before ``deadline``; kills it after.
+    ``poll()`` is called every 50 ms while waiting."""
     while True:
+        if poll is not None:
+            poll()
         pid, status, usage = os.wait4(p.pid, os.WNOHANG)
         if pid == p.pid:
             p.returncode = os.waitstatus_to_exitcode(status)
@@ -183,7 +220,8 @@ def main() -> int:
                   f"effective {np.mean(r['effective_rate_hz']):.0f} Hz, robot tick "
                   f"{r['stage_us'].get('tick', {}).get('median', float('nan')):.0f} us, response "
                   f"{r['stage_us'].get('response', {}).get('median', float('nan')):.0f} us, CPU/cycle "
-                  f"{r['cpu_us_per_cycle']['total']:.0f} us of {r['cpu_us_per_cycle']['capacity']:.0f} "
+                  f"{r.get('cpu_us_per_cycle_running', r['cpu_us_per_cycle'])['total']:.0f} us of "
+                  f"{r.get('cpu_us_per_cycle_running', r['cpu_us_per_cycle'])['capacity']:.0f} "
                   f"({time.monotonic() - t0:.0f} s)", flush=True)
             for name, code in r["exit_codes"].items():
                 if code != 0:
@@ -203,7 +241,8 @@ def main() -> int:
         "realtime_on_time_fraction": float(min(rt1["on_time_fraction"])),
         "stage_us": rt1["stage_us"],
         "stage_us_lockstep": lock["stage_us"],
-        "cpu_us_per_cycle": {f"{r['mode']}_{r['realtime_factor_requested']:g}": r["cpu_us_per_cycle"] for r in runs},
+        "cpu_us_per_cycle": {f"{r['mode']}_{r['realtime_factor_requested']:g}": r.get("cpu_us_per_cycle_running")
+                             for r in runs},
         "realtime_sweep": [{"realtime_factor": r["realtime_factor_requested"],
                             "rate_hz": 1000.0 * r["realtime_factor_requested"],
                             "on_time_fraction_worst_arm": min(r["on_time_fraction"]),

@@ -1,14 +1,39 @@
-"""Message <-> array conversions of the robot node (no math beyond copying and Euler <-> quaternion)."""
+"""Message <-> array conversions of the robot node (no math beyond copying and Euler <-> quaternion).
+
+The 1 kHz streams bypass rclpy's message objects (conversion between Python objects and C
+structs costs more than the middleware's own work for these small messages):
+
+* in: ``ArmState`` and ``WrenchBank`` arrive as serialized bytes (``raw=True`` subscriptions) and
+  are read in place by :func:`arm_state_view` / :func:`wrench_bank_view` into read-only views whose
+  arrays point into the received buffer;
+* out: :class:`JointCommandWriter` / :class:`WrenchBankWriter` fill a pre-serialized template at
+  fixed offsets and ``publish()`` the bytes.
+
+Wire format: ROS 2's default (rmw_fastrtps) plain CDR, little endian: the 4-byte encapsulation
+header ``00 01 00 00``, then the fields in declaration order, each primitive aligned to its size
+relative to the end of that header; a string is a uint32 length (NUL included) and its bytes; a
+sequence a uint32 count and its elements. ``test_robot_node_messages.py`` checks every reader and
+writer against ``rclpy.serialization`` on random messages.
+"""
 
 from __future__ import annotations
 
 import array
+import struct
+from dataclasses import dataclass
 
 import numpy as np
 from builtin_interfaces.msg import Time
 from geometry_msgs.msg import Pose, Twist, Wrench
 
+from coop_estimator.errors import CoopError
 from coop_estimator.spatial import quaternion_from_rpy
+
+#: CDR little endian, no options (what rmw_fastrtps writes and reads)
+CDR_LE = b"\x00\x01\x00\x00"
+_U32 = struct.Struct("<I")
+_I32_U32 = struct.Struct("<iI")
+_U64 = struct.Struct("<Q")
 
 
 def stamp_ns(t: Time) -> int:
@@ -62,3 +87,229 @@ def twist_msg(v: np.ndarray) -> Twist:
 def wrench_array(w: Wrench) -> np.ndarray:
     """[f; mu] (6,) of a geometry_msgs/Wrench."""
     return np.array([w.force.x, w.force.y, w.force.z, w.torque.x, w.torque.y, w.torque.z])
+
+
+# ----------------------------------------------------------------------------- serialized CDR
+class CdrError(CoopError, ValueError):
+    """Serialized bytes that do not decode as the expected message (truncated, wrong encoding)."""
+
+
+@dataclass(frozen=True, slots=True)
+class Header:
+    """The part of ``std_msgs/Header`` a synchronizer reads (``header.stamp``)."""
+
+    stamp: Time
+    frame_id: str
+
+
+@dataclass(frozen=True, slots=True)
+class ArmStateView:
+    """A decoded ``coop_msgs/ArmState``; the arrays are read-only views into the received bytes.
+
+    Attributes:
+        stamp_ns: [ns] header stamp (time of the sample).
+        robot_id, seq: as in the message.
+        position, velocity, effort: (n,) float64 [rad, rad/s, N m] (lengths as received).
+        names: number of joint names.
+    """
+
+    stamp_ns: int
+    robot_id: int
+    seq: int
+    position: np.ndarray
+    velocity: np.ndarray
+    effort: np.ndarray
+    names: int
+
+
+@dataclass(frozen=True, slots=True)
+class WrenchBankView:
+    """A decoded ``coop_msgs/WrenchBank``; ``wrenches`` (6 N,) float64 is a read-only view.
+
+    ``header.stamp`` is a ``builtin_interfaces/Time``, what a message_filters synchronizer reads.
+    """
+
+    header: Header
+    stamp_ns: int
+    sender_id: int
+    seq: int
+    team_size: int
+    wrenches: np.ndarray
+
+
+def _check_cdr(data: bytes) -> None:
+    if len(data) < 4 or data[:4] != CDR_LE:
+        raise CdrError(f"not little-endian plain CDR (header {bytes(data[:4]).hex() or 'missing'})")
+
+
+def _need(data: bytes, p: int) -> None:
+    if p >= len(data):
+        raise CdrError(f"truncated message at offset {p} of {len(data)}")
+
+
+def _f64s(data: bytes, p: int) -> tuple[np.ndarray, int]:
+    """float64[] at offset p (count aligned to 4, elements to 8, relative to the payload at 4)."""
+    p += (4 - p) % 4
+    (n,) = _U32.unpack_from(data, p)
+    p += 4
+    if n:
+        p += (4 - p) % 8
+    if p + 8 * n > len(data):
+        raise CdrError(f"truncated message: {8 * n} bytes needed at offset {p} of {len(data)}")
+    return np.frombuffer(data, dtype="<f8", count=n, offset=p), p + 8 * n
+
+
+def arm_state_view(data: bytes) -> ArmStateView:
+    """Decode a serialized ``coop_msgs/ArmState`` (see the module docstring).
+
+    Offsets count from the start of ``data``; the payload (alignment origin) starts at 4.
+
+    Raises:
+        CdrError: the bytes are not a complete ArmState.
+    """
+    _check_cdr(data)
+    try:
+        sec, nanosec = _I32_U32.unpack_from(data, 4)          # header.stamp
+        (n,) = _U32.unpack_from(data, 12)                      # header.frame_id
+        p = 16 + n
+        _need(data, p)
+        robot_id = data[p]
+        p += 1
+        p += (4 - p) % 8
+        (seq,) = _U64.unpack_from(data, p)
+        p += 8                                                 # joint_state.header: stamp, frame_id
+        (n,) = _U32.unpack_from(data, p + 8)
+        p += 12 + n
+        p += (4 - p) % 4
+        (names,) = _U32.unpack_from(data, p)
+        p += 4
+        for _ in range(names):
+            p += (4 - p) % 4
+            (n,) = _U32.unpack_from(data, p)
+            p += 4 + n
+        position, p = _f64s(data, p)
+        velocity, p = _f64s(data, p)
+        effort, p = _f64s(data, p)
+    except struct.error as exc:
+        raise CdrError(f"truncated message ({exc})") from None
+    return ArmStateView(sec * 1_000_000_000 + nanosec, robot_id, seq, position, velocity, effort, names)
+
+
+def wrench_bank_view(data: bytes) -> WrenchBankView:
+    """Decode a serialized ``coop_msgs/WrenchBank``.
+
+    Raises:
+        CdrError: the bytes are not a complete WrenchBank.
+    """
+    _check_cdr(data)
+    try:
+        sec, nanosec = _I32_U32.unpack_from(data, 4)
+        (n,) = _U32.unpack_from(data, 12)
+        frame = bytes(data[16:15 + n]).decode("utf-8", "replace") if n else ""
+        p = 16 + n
+        _need(data, p)
+        sender = data[p]
+        p += 1
+        p += (4 - p) % 8
+        (seq,) = _U64.unpack_from(data, p)
+        p += 8
+        _need(data, p)
+        team = data[p]
+        wrenches, p = _f64s(data, p + 1)
+    except struct.error as exc:
+        raise CdrError(f"truncated message ({exc})") from None
+    return WrenchBankView(Header(Time(sec=sec, nanosec=nanosec), frame), sec * 1_000_000_000 + nanosec, sender, seq,
+                          team, wrenches)
+
+
+class _Template:
+    """A serialized message whose variable parts sit at fixed offsets (fixed frame id and sizes)."""
+
+    def __init__(self) -> None:
+        self.buf = bytearray(CDR_LE)
+
+    def _align(self, n: int) -> None:
+        self.buf += bytes((-(len(self.buf) - 4)) % n)
+
+    def header(self, frame_id: str) -> int:
+        """Appends a Header; returns the offset of its stamp."""
+        self._align(4)
+        at = len(self.buf)
+        self.buf += bytes(8)
+        raw = frame_id.encode("utf-8") + b"\0"
+        self.buf += _U32.pack(len(raw)) + raw
+        return at
+
+    def u8(self, value: int) -> None:
+        self.buf.append(int(value))
+
+    def u64(self) -> int:
+        self._align(8)
+        at = len(self.buf)
+        self.buf += bytes(8)
+        return at
+
+    def f64s(self, n: int) -> int:
+        self._align(4)
+        self.buf += _U32.pack(n)
+        if n:
+            self._align(8)
+        at = len(self.buf)
+        self.buf += bytes(8 * n)
+        return at
+
+
+class _Writer:
+    """Shared ``pack``: stamp, seq and the float64 payload written into the template's buffer."""
+
+    _stamp_at: int
+    _seq_at: int
+    _values_at: int
+    _n: int
+    _buf: bytearray
+
+    def _pack(self, stamp_ns: int, seq: int, values: np.ndarray) -> bytes:
+        flat = np.ascontiguousarray(values, dtype="<f8").reshape(-1)
+        if flat.shape[0] != self._n:
+            raise CdrError(f"{flat.shape[0]} values for a message of {self._n}")
+        buf = self._buf
+        _I32_U32.pack_into(buf, self._stamp_at, stamp_ns // 1_000_000_000, stamp_ns % 1_000_000_000)
+        _U64.pack_into(buf, self._seq_at, seq)
+        buf[self._values_at:self._values_at + 8 * self._n] = flat.tobytes()
+        return bytes(buf)
+
+
+class JointCommandWriter(_Writer):
+    """Serialized ``coop_msgs/JointCommand`` of one arm: frame id, robot id, mode and joint count fixed."""
+
+    def __init__(self, frame_id: str, robot_id: int, mode: int, joints: int) -> None:
+        t = _Template()
+        self._stamp_at = t.header(frame_id)
+        t.u8(robot_id)
+        self._seq_at = t.u64()
+        t.u8(mode)
+        self._values_at = t.f64s(joints)
+        self._n = joints
+        self._buf = t.buf
+
+    def pack(self, stamp_ns: int, seq: int, values: np.ndarray) -> bytes:
+        """The message answering sample ``seq`` stamped ``stamp_ns`` [ns] with ``values`` (n,)."""
+        return self._pack(stamp_ns, seq, values)
+
+
+class WrenchBankWriter(_Writer):
+    """Serialized ``coop_msgs/WrenchBank`` of one robot: frame id, sender and team size fixed."""
+
+    def __init__(self, frame_id: str, sender_id: int, team_size: int) -> None:
+        t = _Template()
+        self._stamp_at = t.header(frame_id)
+        t.u8(sender_id)
+        self._seq_at = t.u64()
+        t.u8(team_size)
+        self._values_at = t.f64s(6 * team_size)
+        self._n = 6 * team_size
+        self._buf = t.buf
+
+    def pack(self, stamp_ns: int, seq: int, bank: np.ndarray) -> bytes:
+        """The bank (N, 6) [N, N m] stamped ``stamp_ns`` [ns] with counter ``seq``."""
+        return self._pack(stamp_ns, seq, bank)

@@ -36,14 +36,22 @@ samples queued up only the newest is used (the others count as missed cycles). O
 wrist reading of a cycle is published by the bridge after that cycle's command, so the tick at t_k
 uses the newest reading stamped before t_k (lockstep: the one of t_{k-1}, waited for like the banks).
 
+Messages: ``ArmState`` and ``WrenchBank`` are taken as serialized bytes and read in place, and
+``JointCommand`` and ``WrenchBank`` are published as bytes filled into pre-serialized templates
+(:mod:`coop_admittance.messages`): rclpy's conversions between message objects and C structs cost
+more than the middleware itself for these small messages (measured: ArmState 90 -> 19 us, bank
+29 -> 9 us to read; publishing ~30 us less per message).
+
 Publication order: in lockstep the bank goes out before the command (a neighbour's next tick waits
 for the bank, the bridge's next step for the command); in realtime the command goes first (it has
 the 1 ms deadline). The command is always finite and within the arm's limits (CLIK's guarantee,
 re-checked here: velocity limits for FCI, position limits for CSP set-points).
 
 With ``stats_file`` set, the node writes at exit the wall time of every stage of its loop (the
-controller's stages, merging, publishing, message take/deserialization, callbacks including the
-synchronizer, housekeeping, idle wait) as mean / median / p99 / max in microseconds.
+controller's stages; gate = arm sample arrival to tick start, i.e. the lockstep wait for the
+banks; merging; publishing; response = arm sample arrival to command published; message
+take/deserialization; callbacks including the synchronizer; housekeeping; idle wait) as mean /
+median / p99 / max in microseconds.
 """
 
 from __future__ import annotations
@@ -89,17 +97,17 @@ SUMMARY = ("One robot of a cooperative team (seed 001): momentum observer / wris
            "over the in-neighbours, external and internal admittance, CLIK; joint commands to its arm.")
 
 #: Why an input was dropped (keys of the ``invalid`` counts in the stats file).
-INVALID_REASONS = ("bank_unknown_sender", "bank_not_in_neighbour", "bank_sender_mismatch", "bank_team_size",
-                   "bank_wrong_size", "bank_non_finite", "bank_stamp_backwards", "bank_stamp_future",
-                   "arm_robot_id", "arm_stamp_backwards", "arm_wrong_size", "arm_non_finite",
+INVALID_REASONS = ("bank_malformed", "bank_unknown_sender", "bank_not_in_neighbour", "bank_sender_mismatch",
+                   "bank_team_size", "bank_wrong_size", "bank_non_finite", "bank_stamp_backwards", "bank_stamp_future",
+                   "arm_malformed", "arm_robot_id", "arm_stamp_backwards", "arm_wrong_size", "arm_non_finite",
                    "wrist_non_finite", "wrist_stamp_backwards")
 #: Node stages recorded per tick (after the controller's STAGES) in the stats file.
-NODE_STAGES = ("merge", "tick", "publish_first", "publish_second", "status", "response", "take", "callbacks",
-               "sync", "housekeeping", "wait")
+NODE_STAGES = ("gate", "merge", "tick", "publish_first", "publish_second", "status", "response", "take",
+               "callbacks", "sync", "housekeeping", "wait")
 #: Parameters rclpy itself may be given besides the node's own.
 _FOREIGN_PARAMETERS = ("use_sim_time",)
-#: Wall time between two housekeeping passes (parameter services) [s].
-HOUSEKEEPING_PERIOD_S = 0.05
+#: Wall time between two housekeeping passes (parameter services; one pass costs ~1-3 ms here) [s].
+HOUSEKEEPING_PERIOD_S = 0.25
 #: Synchronized sets kept at most (older ones are dropped).
 _MAX_SETS = 64
 #: Longest idle wait of one loop iteration [s] (how fast a stop request is seen).
@@ -121,6 +129,7 @@ class LoopStats:
         self.n = 0
         self.pending = dict.fromkeys(("take", "callbacks", "sync", "housekeeping", "wait"), 0.0)
         self.messages = 0
+        self.loops = 0  #: loop iterations (wait-set wake-ups or timeouts)
         self.t_first: float | None = None
         self.t_last: float | None = None
 
@@ -221,16 +230,12 @@ class RobotNode(Node):
         self.cmd_pub = self.create_publisher(JointCommand, topics.joint_command(k), STREAM_QOS)
         self.bank_pub = self.create_publisher(WrenchBank, topics.wrench_bank(k), STREAM_QOS)
         self.status_pub = self.create_publisher(ControllerStatus, topics.controller_status(k), STATUS_OUT_QOS)
-        self._cmd = JointCommand()
-        self._cmd.header.frame_id = topics.base_frame(k)
-        self._cmd.robot_id = k
-        self._cmd.mode = JointCommand.MODE_POSITION if self._estun else JointCommand.MODE_VELOCITY
-        self._bank = WrenchBank()
-        self._bank.header.frame_id = topics.WORLD_FRAME
-        self._bank.sender_id = k
-        self._bank.team_size = self.team
+        mode = JointCommand.MODE_POSITION if self._estun else JointCommand.MODE_VELOCITY
+        self._cmd_writer = m.JointCommandWriter(topics.base_frame(k), k, mode, self.n_joints)
+        self._bank_writer = m.WrenchBankWriter(topics.WORLD_FRAME, k, self.team)
         # subscriptions: own arm, arm status, wrist sensor, and the in-neighbours' banks only
-        self._arm_sub = self.create_subscription(ArmState, topics.arm_state(k), self._on_arm_state, STREAM_QOS)
+        self._arm_sub = self.create_subscription(ArmState, topics.arm_state(k), self._on_arm_state, STREAM_QOS,
+                                                 raw=True)
         hot = [self._arm_sub,
                self.create_subscription(ArmStatus, topics.arm_status(k), self._on_arm_status, STATUS_IN_QOS)]
         if self._estun:
@@ -239,7 +244,7 @@ class RobotNode(Node):
         self._sources = {j: mf.SimpleFilter() for j in self.in_neighbours}
         for j in self.in_neighbours:
             hot.append(self.create_subscription(WrenchBank, topics.wrench_bank(j),
-                                                lambda msg, j=j: self._on_bank(j, msg), STREAM_QOS))
+                                                lambda data, j=j: self._on_bank(j, data), STREAM_QOS, raw=True))
         inputs = [self._sources[j] for j in self.in_neighbours]
         if options.sync_policy == "exact":
             self.sync = mf.TimeSynchronizer(inputs, options.sync_queue_size)
@@ -250,7 +255,7 @@ class RobotNode(Node):
         self.executor_.add_node(self)
         self.loop = _TimedHotLoop(self, hot, self.executor_, self.stats)
         # bookkeeping
-        self._pending: ArmState | None = None
+        self._pending: m.ArmStateView | None = None
         self._pending_ns = 0
         self._pending_since = 0.0
         self._last_arm_ns: int | None = None
@@ -287,8 +292,13 @@ class RobotNode(Node):
                                          "no such parameter (see `ros2 run coop_admittance robot_node --help`)")
 
     # ----------------------------------------------------------------------------- callbacks
-    def _on_arm_state(self, msg: ArmState) -> None:
-        t_ns = m.stamp_ns(msg.header.stamp)
+    def _on_arm_state(self, data: bytes) -> None:
+        try:
+            msg = m.arm_state_view(data)
+        except m.CdrError as exc:
+            self._invalid("arm_malformed", f"arm_state dropped: {exc}")
+            return
+        t_ns = msg.stamp_ns
         if msg.robot_id != self.k:
             self._invalid("arm_robot_id", f"arm_state with robot_id {msg.robot_id} on robot {self.k}'s topic")
             return
@@ -319,18 +329,23 @@ class RobotNode(Node):
     def _on_arm_status(self, msg: ArmStatus) -> None:
         self.controller.set_arm_status(msg.code == ArmStatus.OK, msg.text)
 
-    def _on_bank(self, j: int, msg: WrenchBank) -> None:
+    def _on_bank(self, j: int, data: bytes) -> None:
         """A bank on in-neighbour j's topic: checked, then handed to the synchronizer."""
+        try:
+            msg = m.wrench_bank_view(data)
+        except m.CdrError as exc:
+            self._invalid("bank_malformed", f"bank on robot {j}'s topic dropped: {exc}")
+            return
         problem = self._bank_problem(j, msg)
         if problem is not None:
             self._invalid(problem[0], f"bank on robot {j}'s topic dropped: {problem[1]}")
             return
-        self._bank_ns[j] = m.stamp_ns(msg.header.stamp)
+        self._bank_ns[j] = msg.stamp_ns
         t0 = time.perf_counter()
         self._sources[j].signalMessage(msg)
         self.stats.pending["sync"] += time.perf_counter() - t0
 
-    def _bank_problem(self, j: int, msg: WrenchBank) -> tuple[str, str] | None:
+    def _bank_problem(self, j: int, msg: m.WrenchBankView) -> tuple[str, str] | None:
         sender = msg.sender_id
         if not 0 <= sender < self.team:
             return "bank_unknown_sender", f"sender_id {sender} is not a robot of the team 0..{self.team - 1}"
@@ -343,9 +358,9 @@ class RobotNode(Node):
         values = msg.wrenches
         if len(values) != 6 * self.team:
             return "bank_wrong_size", f"{len(values)} wrench values, expected {6 * self.team}"
-        if not math.isfinite(sum(values)):  # NaN, or inf (inf - inf is NaN too)
+        if not np.isfinite(values).all():
             return "bank_non_finite", "NaN or inf in the wrenches"
-        t_ns = m.stamp_ns(msg.header.stamp)
+        t_ns = msg.stamp_ns
         if t_ns < self._bank_ns[j]:
             return "bank_stamp_backwards", f"stamp {t_ns * 1e-9:.6f} s < last {self._bank_ns[j] * 1e-9:.6f} s"
         if self._last_arm_ns is not None and t_ns > self._last_arm_ns + self._future_ns:
@@ -353,9 +368,9 @@ class RobotNode(Node):
                                          f"({self._last_arm_ns * 1e-9:.6f} s) by more than the staleness timeout")
         return None
 
-    def _on_banks(self, *banks: WrenchBank) -> None:
+    def _on_banks(self, *banks: m.WrenchBankView) -> None:
         """A synchronized set: one bank per in-neighbour, in in_neighbours order."""
-        key = max(m.stamp_ns(b.header.stamp) for b in banks)
+        key = max(b.stamp_ns for b in banks)
         if key <= self._merged_ns:
             return  # older than what a tick already merged (approximate sync, late message)
         self._sets[key] = banks
@@ -408,8 +423,7 @@ class RobotNode(Node):
         self._merged_ns = key
         for j, msg in zip(self.in_neighbours, banks):
             try:
-                self.controller.receive_bank(j, m.stamp_ns(msg.header.stamp) * 1e-9,
-                                             np.frombuffer(msg.wrenches, dtype=np.float64).reshape(self.team, 6))
+                self.controller.receive_bank(j, msg.stamp_ns * 1e-9, msg.wrenches.reshape(self.team, 6))
             except ConsensusInputError as exc:  # checked on arrival already: not expected
                 self._invalid(f"bank_{exc.reason}" if f"bank_{exc.reason}" in self.invalid else "bank_wrong_size",
                               str(exc))
@@ -428,23 +442,24 @@ class RobotNode(Node):
     def tick(self) -> None:
         pc = time.perf_counter
         t0 = pc()
+        gate = time.monotonic() - self._pending_since  # sample arrival -> tick (lockstep: waiting for banks)
         msg, self._pending = self._pending, None
         t_ns = self._pending_ns
         self._merge(t_ns)
         t1 = pc()
-        js = msg.joint_state
         n = self.n_joints
-        q, qd, tau = (m.as_float_array(a, n) for a in (js.position, js.velocity, js.effort))
+        q, qd, tau = (a if a.shape == (n,) else None for a in (msg.position, msg.velocity, msg.effort))
         wrist = self._wrist_for(t_ns) if self._estun else None
         reason = text = ""
         if q is None or qd is None or (tau is None and not self._estun):
             reason = "arm_wrong_size"
-            text = f"arm_state with {len(js.position)}/{len(js.velocity)}/{len(js.effort)} values, expected {n}"
-        elif not (math.isfinite(float(q.sum()) + float(qd.sum())) and (tau is None or math.isfinite(float(tau.sum())))):
+            text = (f"arm_state with {len(msg.position)}/{len(msg.velocity)}/{len(msg.effort)} values, "
+                    f"expected {n}")
+        elif not (np.isfinite(q).all() and np.isfinite(qd).all() and (tau is None or np.isfinite(tau).all())):
             reason, text = "arm_non_finite", "arm_state with NaN or inf"
         if reason:
             self._invalid(reason, text)
-            q_ok = q if q is not None and math.isfinite(float(q.sum())) else None
+            q_ok = q if q is not None and np.isfinite(q).all() else None
             result = self.controller.hold(text, q_ok)
         else:
             try:
@@ -457,7 +472,7 @@ class RobotNode(Node):
                 result = self.controller.hold(f"controller error: {exc}", q)
         self._prev_tick_ns = t_ns
         t2 = pc()
-        self._publish(msg, result, {"merge": t1 - t0, "tick": t2 - t1}, t2)
+        self._publish(msg, result, {"gate": gate, "merge": t1 - t0, "tick": t2 - t1})
 
     def _command_values(self, r: TickResult) -> np.ndarray | None:
         """The command, re-checked: finite and within the limits (clipped and counted otherwise)."""
@@ -474,34 +489,28 @@ class RobotNode(Node):
             self.counters["command_clipped"] += 1
         return safe
 
-    def _publish(self, msg: ArmState, r: TickResult, node_s: dict[str, float], t_start: float) -> None:
+    def _publish(self, msg: m.ArmStateView, r: TickResult, node_s: dict[str, float]) -> None:
         pc = time.perf_counter
-        stamp = msg.header.stamp
+        t_ns = msg.stamp_ns
         self._seq += 1
-        bank = self._bank
-        bank.header.stamp = stamp
-        bank.seq = self._seq
-        bank.wrenches = m.doubles(r.bank)
+        bank = self._bank_writer.pack(t_ns, self._seq, r.bank)
         values = self._command_values(r)
-        cmd = self._cmd
-        if values is not None:
-            cmd.header.stamp = stamp
-            cmd.seq = msg.seq
-            cmd.values = m.doubles(values)
-        else:
+        cmd = None if values is None else self._cmd_writer.pack(t_ns, msg.seq, values)
+        if cmd is None:
             self.counters["unanswered_samples"] += 1
-        first, second = (bank, cmd) if self._lockstep else (cmd, bank)
+        pubs = ((self.bank_pub, bank), (self.cmd_pub, cmd)) if self._lockstep else ((self.cmd_pub, cmd),
+                                                                                     (self.bank_pub, bank))
         t0 = pc()
-        if first is bank or values is not None:
-            (self.bank_pub if first is bank else self.cmd_pub).publish(first)
+        if pubs[0][1] is not None:
+            pubs[0][0].publish(pubs[0][1])
         t1 = pc()
-        response = time.monotonic() - self._pending_since if first is cmd else 0.0
-        if second is bank or values is not None:
-            (self.bank_pub if second is bank else self.cmd_pub).publish(second)
+        response = time.monotonic() - self._pending_since
+        if pubs[1][1] is not None:
+            pubs[1][0].publish(pubs[1][1])
         t2 = pc()
-        if second is cmd:
+        if self._lockstep:
             response = time.monotonic() - self._pending_since
-        if not self._lockstep and values is not None:
+        if not self._lockstep and cmd is not None:
             self._late = self._newer_sample_waiting()
         now = time.monotonic()
         period = 0.0 if self._prev_tick_wall is None else now - self._prev_tick_wall
@@ -509,7 +518,7 @@ class RobotNode(Node):
         self._ticks += 1
         changed = r.state != self._last_state
         if self._ticks % self.options.status_divisor == 0 or changed:
-            self.status_pub.publish(self._status(stamp, r, period))
+            self.status_pub.publish(self._status(t_ns, r, period))
         if changed:
             self.get_logger().info(f"state {r.state.name}" + (f": {r.reason}" if r.reason else ""))
         self._last_state = r.state
@@ -523,7 +532,7 @@ class RobotNode(Node):
         previous one."""
         handle = self._arm_sub.handle
         while True:
-            taken = handle.take_message(ArmState, self._arm_sub.raw)
+            taken = handle.take_message(ArmState, True)
             if taken is None:
                 break
             self._on_arm_state(taken[0])
@@ -532,9 +541,9 @@ class RobotNode(Node):
             self.counters["late_commands"] += 1
         return late
 
-    def _status(self, stamp: Any, r: TickResult, period: float) -> ControllerStatus:
+    def _status(self, t_ns: int, r: TickResult, period: float) -> ControllerStatus:
         s = ControllerStatus()
-        s.header.stamp = stamp
+        s.header.stamp = m.time_msg(t_ns)
         s.header.frame_id = topics.WORLD_FRAME
         s.robot_id = self.k
         s.state = int(r.state)
@@ -558,7 +567,7 @@ class RobotNode(Node):
         s.dropped_messages = stats.dropped_total if stats else 0
         s.invalid_messages = self.counters["invalid_messages"]
         s.stale_events = self.controller.counters["stale_events"]
-        ages = self.controller.bank.ages(m.stamp_ns(stamp) * 1e-9)
+        ages = self.controller.bank.ages(t_ns * 1e-9)
         s.in_neighbours = list(self.in_neighbours)
         s.neighbour_age = [float(min(ages.get(j, math.inf), 1e9)) for j in self.in_neighbours]
         s.neighbour_seq = [int(self._neighbour_seq[j]) for j in self.in_neighbours]
@@ -578,6 +587,7 @@ class RobotNode(Node):
                 timeout = 0.0
             before = dict(stats.pending)
             t0 = pc()
+            stats.loops += 1
             self.loop.spin_once(timeout)
             busy = sum(stats.pending[k] - before[k] for k in ("take", "callbacks", "housekeeping"))
             stats.pending["wait"] += max(0.0, pc() - t0 - busy)
@@ -596,7 +606,7 @@ class RobotNode(Node):
                 is not None else None, "counters": dict(self.counters), "invalid": dict(self.invalid),
                 "controller": dict(self.controller.counters),
                 "sync_dropped": sync_stats.dropped_total if sync_stats else None,
-                "messages_taken": st.messages, "stage_us": st.summary()}
+                "messages_taken": st.messages, "loops": st.loops, "stage_us": st.summary()}
 
     def write_stats(self) -> None:
         if self.options.stats_file:

@@ -15,6 +15,7 @@ from builtin_interfaces.msg import Time
 from coop_msgs.msg import ArmState, JointCommand, WrenchBank
 from geometry_msgs.msg import WrenchStamped
 from rclpy.parameter import Parameter
+from rclpy.serialization import deserialize_message, serialize_message
 
 from coop_admittance.controller import State, TickResult
 from coop_admittance.robot_node import INVALID_REASONS, NODE_STAGES, RobotNode
@@ -26,11 +27,14 @@ DT_NS = 1_000_000
 class _Recorder:
     """Stands in for a publisher: keeps what would have been published."""
 
-    def __init__(self) -> None:
+    def __init__(self, msg_type: type | None = None) -> None:
         self.messages: list = []
+        self._type = msg_type
 
     def publish(self, msg: object) -> None:
-        self.messages.append(copy.deepcopy(msg))  # the node reuses its message objects
+        if isinstance(msg, bytes):  # the 1 kHz streams go out serialized
+            msg = deserialize_message(msg, self._type)
+        self.messages.append(copy.deepcopy(msg))
 
 
 @pytest.fixture
@@ -46,7 +50,7 @@ def context(ros_domain):
 def make_node(context, params: dict) -> RobotNode:
     overrides = [Parameter(name, value=value) for name, value in params.items()]
     node = RobotNode(context=context, parameter_overrides=overrides)
-    node.cmd_pub, node.bank_pub, node.status_pub = _Recorder(), _Recorder(), _Recorder()
+    node.cmd_pub, node.bank_pub, node.status_pub = _Recorder(JointCommand), _Recorder(WrenchBank), _Recorder()
     return node
 
 
@@ -54,17 +58,19 @@ def _time(ns: int) -> Time:
     return Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
 
 
-def bank(sender: int, s: int, n: int = 3, values: list[float] | None = None, team_size: int | None = None) -> WrenchBank:
+def bank(sender: int, s: int, n: int = 3, values: list[float] | None = None, team_size: int | None = None) -> bytes:
+    """A serialized WrenchBank (the node subscribes to raw bytes)."""
     msg = WrenchBank()
     msg.header.stamp = _time(s * DT_NS)
     msg.sender_id = sender
     msg.seq = s + 1
     msg.team_size = n if team_size is None else team_size
     msg.wrenches = array.array("d", [0.0] * (6 * n) if values is None else values)
-    return msg
+    return serialize_message(msg)
 
 
-def arm(k: int, s: int, q: list[float] = PANDA_READY, robot_id: int | None = None) -> ArmState:
+def arm(k: int, s: int, q: list[float] = PANDA_READY, robot_id: int | None = None) -> bytes:
+    """A serialized ArmState."""
     msg = ArmState()
     msg.header.stamp = _time(s * DT_NS)
     msg.robot_id = k if robot_id is None else robot_id
@@ -73,7 +79,7 @@ def arm(k: int, s: int, q: list[float] = PANDA_READY, robot_id: int | None = Non
     js.position = array.array("d", q)
     js.velocity = array.array("d", [0.0] * len(q))
     js.effort = array.array("d", [0.0] * len(q))
-    return msg
+    return serialize_message(msg)
 
 
 def test_each_bad_bank_is_dropped_and_counted_by_reason(context) -> None:
@@ -97,13 +103,16 @@ def test_each_bad_bank_is_dropped_and_counted_by_reason(context) -> None:
             before = dict(node.invalid)
             node._on_bank(0, msg)
             assert node.invalid[reason] == before[reason] + 1, reason
+        node._on_bank(0, b"\x00\x01\x00\x00\x01\x02")           # truncated
+        node._on_arm_state(b"garbage")                            # not CDR
+        assert node.invalid["bank_malformed"] == 1 and node.invalid["arm_malformed"] == 1
         assert node._sets == {} and node._bank_ns[0] == -1   # none reached the synchronizer
         node._on_bank(0, good)
         node._on_bank(0, bank(0, 8, 4))
         assert node.invalid["bank_stamp_backwards"] == 1
         node._on_bank(0, bank(0, 10 + 50, 4))                   # exactly the timeout ahead: accepted
         assert node._bank_ns[0] == 60 * DT_NS
-        assert node.counters["invalid_messages"] == 9 == sum(node.invalid.values())
+        assert node.counters["invalid_messages"] == 11 == sum(node.invalid.values())
         assert set(node.invalid) == set(INVALID_REASONS)
     finally:
         node.destroy_node()

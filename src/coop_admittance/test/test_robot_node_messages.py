@@ -1,0 +1,99 @@
+"""The robot node's serialized-message readers and writers against rclpy's own serializer, and the
+message conversions of the status."""
+
+from __future__ import annotations
+
+import array
+
+import numpy as np
+import pytest
+from builtin_interfaces.msg import Time
+from coop_msgs.msg import ArmState, JointCommand, WrenchBank
+from rclpy.serialization import deserialize_message, serialize_message
+
+from coop_admittance import messages as m
+from coop_estimator.spatial import rpy_from_quaternion
+
+RNG = np.random.default_rng(7)
+
+
+def _time(rng: np.random.Generator) -> Time:
+    return Time(sec=int(rng.integers(0, 2**31 - 1)), nanosec=int(rng.integers(0, 10**9)))
+
+
+@pytest.mark.parametrize("trial", range(20))
+def test_arm_state_view_reads_what_rclpy_wrote(trial: int) -> None:
+    rng = np.random.default_rng(trial)
+    n = int(rng.integers(0, 9))
+    msg = ArmState()
+    msg.header.stamp = _time(rng)
+    msg.header.frame_id = "base_" * int(rng.integers(0, 3)) + str(trial)
+    msg.robot_id = int(rng.integers(0, 256))
+    msg.seq = int(rng.integers(0, 2**63))
+    js = msg.joint_state
+    js.header.stamp = _time(rng)
+    js.header.frame_id = "x" * int(rng.integers(0, 5))
+    js.name = [f"joint_{'j' * int(rng.integers(0, 4))}{i}" for i in range(n)]
+    sizes = rng.integers(0, 9, 3) if trial % 2 else (n, n, n)
+    js.position, js.velocity, js.effort = (array.array("d", rng.normal(size=int(k))) for k in sizes)
+    view = m.arm_state_view(serialize_message(msg))
+    assert view.stamp_ns == msg.header.stamp.sec * 10**9 + msg.header.stamp.nanosec
+    assert (view.robot_id, view.seq, view.names) == (msg.robot_id, msg.seq, n)
+    for got, want in ((view.position, js.position), (view.velocity, js.velocity), (view.effort, js.effort)):
+        np.testing.assert_array_equal(got, np.array(want, dtype=float))
+        assert not got.flags.writeable
+
+
+@pytest.mark.parametrize("team", [1, 2, 3, 7])
+def test_wrench_bank_view_and_writer_round_trip(team: int) -> None:
+    bank = RNG.normal(size=(team, 6))
+    writer = m.WrenchBankWriter("world", sender_id=team - 1, team_size=team)
+    data = writer.pack(1_234_567_890_123, 42, bank)
+    msg = deserialize_message(data, WrenchBank)
+    assert (msg.header.stamp.sec, msg.header.stamp.nanosec) == (1234, 567_890_123)
+    assert (msg.header.frame_id, msg.sender_id, msg.seq, msg.team_size) == ("world", team - 1, 42, team)
+    np.testing.assert_array_equal(np.array(msg.wrenches), bank.ravel())
+    view = m.wrench_bank_view(serialize_message(msg))
+    assert view.header.stamp == msg.header.stamp and view.header.frame_id == "world"
+    assert (view.stamp_ns, view.sender_id, view.seq, view.team_size) == (1_234_567_890_123, team - 1, 42, team)
+    np.testing.assert_array_equal(view.wrenches, bank.ravel())
+    data2 = writer.pack(5, 43, -bank)  # the template is reused: nothing of the first message remains
+    msg2 = deserialize_message(data2, WrenchBank)
+    assert msg2.seq == 43 and msg2.header.stamp.nanosec == 5
+    np.testing.assert_array_equal(np.array(msg2.wrenches), -bank.ravel())
+
+
+@pytest.mark.parametrize("frame,joints,mode", [("base_0", 7, 0), ("base_12", 6, 1), ("", 1, 2)])
+def test_joint_command_writer_matches_rclpy(frame: str, joints: int, mode: int) -> None:
+    values = RNG.normal(size=joints)
+    data = m.JointCommandWriter(frame, robot_id=3, mode=mode, joints=joints).pack(7 * 10**9 + 11, 2**40 + 1, values)
+    msg = deserialize_message(data, JointCommand)
+    assert (msg.header.frame_id, msg.robot_id, msg.mode, msg.seq) == (frame, 3, mode, 2**40 + 1)
+    assert (msg.header.stamp.sec, msg.header.stamp.nanosec) == (7, 11)
+    np.testing.assert_array_equal(np.array(msg.values), values)
+    ref = JointCommand()
+    ref.header.stamp, ref.header.frame_id, ref.robot_id, ref.seq, ref.mode = msg.header.stamp, frame, 3, 2**40 + 1, mode
+    ref.values = array.array("d", values)
+    assert len(serialize_message(ref)) == len(data)
+
+
+def test_malformed_bytes_raise_cdr_error() -> None:
+    good = serialize_message(WrenchBank(team_size=1, wrenches=array.array("d", [0.0] * 6)))
+    with pytest.raises(m.CdrError, match="truncated"):
+        m.wrench_bank_view(good[:-3])
+    with pytest.raises(m.CdrError, match="not little-endian plain CDR"):
+        m.wrench_bank_view(b"\x00\x00\x00\x00" + good[4:])
+    with pytest.raises(m.CdrError, match="truncated"):
+        m.arm_state_view(serialize_message(ArmState())[:10])
+    with pytest.raises(m.CdrError, match="7 values for a message of 6"):
+        m.JointCommandWriter("b", 0, 0, 6).pack(0, 0, np.zeros(7))
+
+
+def test_status_conversions() -> None:
+    x = np.array([0.1, -0.2, 0.3, 3.0, 0.2, -1.0])
+    p = m.pose_msg(x)
+    q = np.array([p.orientation.x, p.orientation.y, p.orientation.z, p.orientation.w])
+    np.testing.assert_allclose(np.linalg.norm(q), 1.0, atol=1e-15)
+    np.testing.assert_allclose(rpy_from_quaternion(q, x[3:]), x[3:], atol=1e-12)
+    np.testing.assert_array_equal(m.wrench_array(m.wrench_msg(x)), x)
+    assert m.stamp_ns(m.time_msg(12_345_678_901)) == 12_345_678_901
