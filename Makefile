@@ -4,7 +4,7 @@
 #   make bench   set up, then run the benchmarks, writing out/bench/*.json
 #   make setup   only the set-up (idempotent: .venv, pinned packages, colcon build)
 SHELL := /bin/bash
-.SHELLFLAGS := -eu -o pipefail -c
+.SHELLFLAGS := -e -o pipefail -c
 WS := $(CURDIR)
 RUN := source $(WS)/tools/env.sh &&
 PYTEST_ARGS ?=

@@ -22,7 +22,9 @@ stamp="$venv/.coop-requirements.sha256"
 want="$(sha256sum requirements.txt | cut -d' ' -f1)"
 if [ "$(cat "$stamp" 2>/dev/null || true)" != "$want" ]; then
   echo "coop setup: installing the pinned packages of requirements.txt"
-  "$venv/bin/python" -m pip install --disable-pip-version-check -q -r requirements.txt
+  # (this machine's pip.conf names local indexes that may not exist: drop pip's warnings about them)
+  "$venv/bin/python" -m pip install --disable-pip-version-check -q -r requirements.txt 2>&1 \
+    | { grep -v "is ignored: it is neither a file nor a directory" || true; }
   echo "$want" > "$stamp"
 fi
 
