@@ -10,6 +10,9 @@ sizes change with N. Writes <out>/core.json:
 
     per_cycle_us        {N: median wall time of one tick [us]}   (target: <= 100 us at N = 3)
     per_cycle_p90_us    {N: 90th percentile}
+    per_cycle_cpu_us    {N: median CPU time of this thread per tick [us]} (time.thread_time, on other
+                        ticks): close to per_cycle_us on a quiet machine; lower when other processes
+                        compete for the cores (the wall time then includes preemptions)
     stage_us            {N: {stage: median [us]}}: each stage alone, called in a loop on the
                         inputs of a live tick through the public API the controller uses
     stage_in_tick_us    {N: {stage: median [us]}}: the stages as the controller times them inside
@@ -100,16 +103,17 @@ class Cell:
         self.neighbour_bank[:, 2] = 0.8 * 9.81 / n  # each robot carries its share of the board's weight
         self.k = 0
 
-    def tick(self) -> float:
-        """One node cycle (bank received, then the tick); returns the tick's wall time [s]."""
+    def tick(self, clock: Callable[[], float] = time.perf_counter) -> float:
+        """One node cycle (bank received, then the tick); returns the tick's time on ``clock`` [s]
+        (wall time by default; ``time.thread_time`` gives the CPU time of this thread)."""
         from coop_admittance.controller import ArmSample
 
         t = self.k * DT
         self.controller.receive_bank(self.sender, t - DT, self.neighbour_bank)
         sample = ArmSample(t, self.k, self.q, self.qd, self.tau)
-        t0 = time.perf_counter()
+        t0 = clock()
         self.controller.tick(sample)
-        elapsed = time.perf_counter() - t0
+        elapsed = clock() - t0
         self.k += 1
         return elapsed
 
@@ -222,10 +226,13 @@ def main() -> int:
                   file=sys.stderr)
             return 1
     samples: dict[int, list[float]] = {n: [] for n in TEAM_SIZES}
+    cpu: dict[int, list[float]] = {n: [] for n in TEAM_SIZES}
     for _ in range(args.repeats):
         for n, cell in cells.items():
             samples[n] += [cell.tick() for _ in range(args.ticks)]
+            cpu[n] += [cell.tick(time.thread_time) for _ in range(args.ticks // 2)]
     per_cycle = {str(n): round(_median_us(s), 2) for n, s in samples.items()}
+    per_cycle_cpu = {str(n): round(_median_us(s), 2) for n, s in cpu.items()}
     p90 = {str(n): round(float(np.percentile(s, 90)) * 1e6, 2) for n, s in samples.items()}
     in_tick = {str(n): in_tick_stages(cell, args.ticks) for n, cell in cells.items()}
     stages, receive = {}, {}  # last: the isolated calls leave the controllers' clocks ahead
@@ -240,6 +247,7 @@ def main() -> int:
     result = {
         "per_cycle_us": per_cycle,
         "per_cycle_p90_us": p90,
+        "per_cycle_cpu_us": per_cycle_cpu,
         "target_us": {"3": TARGET_US},
         "stage_us": stages,
         "stage_in_tick_us": in_tick,
@@ -257,9 +265,10 @@ def main() -> int:
     out.mkdir(parents=True, exist_ok=True)
     (out / "core.json").write_text(json.dumps(result, indent=2) + "\n")
     print(f"core: one tick of robot 0 (median of {args.repeats} x {args.ticks}), load {load_before} -> {load_after}")
-    print("   N   tick [us]   p90 [us]   sum of stages alone [us]")
+    print("   N   tick [us]   p90 [us]   CPU [us]   sum of stages alone [us]")
     for n in TEAM_SIZES:
-        print(f"{n:4d} {per_cycle[str(n)]:10.1f} {p90[str(n)]:10.1f} {stages[str(n)]['sum']:14.1f}")
+        k = str(n)
+        print(f"{n:4d} {per_cycle[k]:10.1f} {p90[k]:10.1f} {per_cycle_cpu[k]:10.1f} {stages[k]['sum']:14.1f}")
     verdict = "met" if per_cycle["3"] <= TARGET_US else "NOT met"
     print(f"target <= {TARGET_US:g} us at N = 3: {verdict}; growth N {lo} -> {hi}: x{result['growth']['per_cycle_ratio']}")
     print("stages alone, N = 3 [us]: " + ", ".join(f"{k} {v:.1f}" for k, v in stages["3"].items()))

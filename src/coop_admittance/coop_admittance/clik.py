@@ -220,7 +220,10 @@ class Clik:
         s_min = float(s[-1])
         eps = self.config.eps
         lam2 = 0.0 if s_min >= eps else self.config.damping_max ** 2 * (1.0 - (s_min / eps) ** 2)
-        y = (s / (s * s + lam2)) * (U.T @ v_task)  # DLS: q_dot = V diag(s / (s^2 + l^2)) U^T v
+        s2 = s * s
+        if lam2 > 0.0:  # (s^2 + 0 is s^2 exactly: the addition only matters in the singular region)
+            s2 += lam2
+        y = (s / s2) * (U.T @ v_task)  # DLS: q_dot = V diag(s / (s^2 + l^2)) U^T v
         if self._redundant:
             z = self._null_w * (self._q_mid - q)    # Liegeois: gradient of the joint-range cost
             q_dot = Vt.T @ (y - Vt @ z) + z         # + (I - V_6 V_6^T) z: exact projector onto ker J
