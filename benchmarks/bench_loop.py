@@ -12,7 +12,14 @@ Writes <out>/loop.json::
 
     lockstep_realtime_factor     sim s / wall s in lockstep (target >= 1.5)
     realtime_effective_rate_hz   at factor 1.0: commands on time per wall second, mean over arms (target >= 1000)
-    realtime_on_time_fraction    at factor 1.0: on-time commands / cycles, worst arm (target >= 0.99)
+    realtime_on_time_fraction    at factor 1.0: on-time commands / cycles, worst arm (target >= 0.99); on time =
+                                 the node answered the sample and the next one had not yet arrived when it
+                                 sent the command (its own late detection; an upper bound). The bridge's
+                                 view (accepted = sent and not rejected as late) is in runs[].on_time_fraction_
+                                 bridge: exact while the arm is OK, meaningless after a fault (the bridge no
+                                 longer waits for a stopped arm, so all its commands are stale)
+    realtime_arm_codes           at factor 1.0: the arms' codes at the end (REFLEX / COMMUNICATION_VIOLATION: a
+                                 late command made the FCI model stop the arm, as a real Panda would)
     stage_us                     at factor 1.0: per stage of the robot loop {median, p99, mean} [us], mean over
                                  robots (controller stages, then the node's: merge, tick, publish_first/second,
                                  status, response = arm sample arrival -> command published, take =
@@ -116,15 +123,26 @@ def run(scenario: Any, case: str, mode: str, sim_s: float, factor: float, tmp: P
     steps = max(int(stats["steps"]), 1)
     arms = stats["arms"]
     missed = [int(a["missed_commands"]) for a in arms]
+    rejected = [int(a["rejected_commands"]) for a in arms]
+    # a cycle is on time when its command was accepted by the bridge: every command the node sent
+    # is either accepted or rejected (late = stale sequence number); the bridge's missed counter
+    # alone stops counting once an arm is in an error state
+    sent = [int(r["ticks"]) - int(r["counters"]["unanswered_samples"]) for r in robots]
+    accepted = [max(0, s - j) for s, j in zip(sent, rejected)]
     wall = float(stats["wall_time_s"])
     out = {"mode": mode, "realtime_factor_requested": factor, "sim_s": sim_s, "exit_codes": rc,
            "bridge": {k: stats[k] for k in ("steps", "sim_time_s", "wall_time_s", "realtime_factor",
                                             "lockstep_timeouts", "pacing")},
-           "missed_commands": missed, "arm_codes": [a["code"] for a in arms],
-           "on_time_fraction": [1.0 - n / steps for n in missed],
-           "effective_rate_hz": [(steps - n) / wall for n in missed],
-           "robots": [{k: r[k] for k in ("ticks", "tick_rate_hz", "state", "counters", "invalid", "sync_dropped")}
-                      for r in robots],
+           "missed_commands": missed, "rejected_commands": rejected, "commands_sent": sent,
+           "arm_codes": [a["code"] for a in arms], "arm_texts": [a["text"] for a in arms],
+           "on_time_fraction_bridge": [a / steps for a in accepted],
+           "effective_rate_hz_bridge": [a / wall for a in accepted],
+           # the node's view: samples answered before the next sample had arrived (a lower bound of
+           # lateness; independent of the arm's state, unlike the bridge's view after a fault)
+           "on_time_fraction": [max(0, int(r["ticks"]) - int(r["counters"]["late_commands"])) / steps for r in robots],
+           "effective_rate_hz": [max(0, int(r["ticks"]) - int(r["counters"]["late_commands"])) / wall for r in robots],
+           "robots": [{k: r.get(k) for k in ("ticks", "tick_rate_hz", "state", "counters", "controller", "invalid",
+                                            "sync_dropped", "loops", "messages_taken")} for r in robots],
            "stage_us": _mean_stages([r["stage_us"] for r in robots]),
            "cpu_s": cpu,
            "cpu_us_per_cycle": {name: 1e6 * c / steps for name, c in cpu.items()},
@@ -215,7 +233,7 @@ def main() -> int:
             timeout = 60.0 + sim_s / min(factor, 1.0) * (20.0 if mode == "lockstep" else 3.0)
             r = run(scenario, args.case, mode, sim_s, factor, tmp, env, timeout)
             runs.append(r)
-            print(f"{mode} x{factor:g}: {r['bridge']['steps']} steps, bridge realtime factor "
+            print(f"{mode} x{factor:g}: {r['bridge']['steps']} steps, arms {','.join(r['arm_codes'])}, bridge realtime factor "
                   f"{r['bridge']['realtime_factor']:.3f}, on time {min(r['on_time_fraction']):.4f}, "
                   f"effective {np.mean(r['effective_rate_hz']):.0f} Hz, robot tick "
                   f"{r['stage_us'].get('tick', {}).get('median', float('nan')):.0f} us, response "
@@ -239,6 +257,7 @@ def main() -> int:
         "lockstep_realtime_factor": lock["bridge"]["realtime_factor"],
         "realtime_effective_rate_hz": float(np.mean(rt1["effective_rate_hz"])),
         "realtime_on_time_fraction": float(min(rt1["on_time_fraction"])),
+        "realtime_arm_codes": rt1["arm_codes"],
         "stage_us": rt1["stage_us"],
         "stage_us_lockstep": lock["stage_us"],
         "cpu_us_per_cycle": {f"{r['mode']}_{r['realtime_factor_requested']:g}": r.get("cpu_us_per_cycle_running")
@@ -246,6 +265,7 @@ def main() -> int:
         "realtime_sweep": [{"realtime_factor": r["realtime_factor_requested"],
                             "rate_hz": 1000.0 * r["realtime_factor_requested"],
                             "on_time_fraction_worst_arm": min(r["on_time_fraction"]),
+                            "arm_codes": r["arm_codes"],
                             "effective_rate_hz": float(np.mean(r["effective_rate_hz"])),
                             "bridge_overruns": r["bridge"]["pacing"].get("overruns")} for r in runs[1:]],
         "targets": TARGETS,

@@ -12,6 +12,14 @@ with explicit QoS, and the tick. Topics (coop_estimator.topics):
 * out: ``/robot_k/joint_command`` (one per arm sample, seq echoed), ``/robot_k/wrench_bank``
   (every tick), ``/robot_k/controller_status`` (every ``status.divisor`` ticks and on a state change).
 
+States (the controller's): WAITING until the own arm and every in-neighbour has been heard,
+RUNNING, HOLD (an in-neighbour's bank older than ``consensus.stale_timeout_s`` in control time, or
+an invalid own sample: braking to zero velocity, the reason in the status), FAULT (the bridge's
+ArmStatus reports an error). A robot notices only its own in-neighbours going silent: with a
+directed ring, the out-neighbour of a dead robot holds within the timeout while the others keep
+running on the last estimates of the dead robot's wrench (WrenchBank carries no per-entry age that
+could propagate the staleness; see the report of issue 5).
+
 Inputs are checked on arrival. A bank whose sender id is unknown, is not the topic's robot or not
 an in-neighbour, whose team size or length is wrong, that holds NaN/inf, or whose stamp goes
 backwards (or lies more than the staleness timeout ahead of the own arm) is dropped and counted
