@@ -209,7 +209,7 @@ class ConsensusBank:
         if arr.shape != (self._n, 6):
             raise ConsensusInputError("shape", sender, f"expected shape ({self._n}, 6), got {arr.shape}")
         stamp = _finite_float(stamp_s)
-        if stamp is None or not np.isfinite(arr).all():
+        if stamp is None or not (math.isfinite(float(arr.sum())) or np.isfinite(arr).all()):  # finite sum: finite
             raise ConsensusInputError("non_finite", sender, f"stamp {stamp_s!r} or bank has NaN/inf")
         if stamp < self._stamps[row]:
             raise ConsensusInputError("stamp_backwards", sender,
