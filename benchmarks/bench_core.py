@@ -21,6 +21,9 @@ sizes change with N. Writes <out>/core.json:
                         are shared by the stages); that effect and the controller's glue are the
                         difference between per_cycle_us and the sum of stage_us.
     receive_bank_us     {N: median cost of merging one neighbour bank (the node's callback)}
+    alternative_stage_us {N: {stage: median [us]}}: faster forms of a stage the controller does not
+                        use (yet): grasp_object_axes = ObjectGrasp.split (eq 16-17 precomputed in
+                        object axes; equal to the Grasp split to round-off, not bit for bit)
     growth              per_cycle_us[16] / per_cycle_us[2] and the ratio of the team sizes
     machine             load average before/after, CPU count, versions
 
@@ -137,7 +140,8 @@ def isolated_stages(cell: Cell, reps: int) -> dict[str, float]:
     """Each stage alone, on the inputs of the controller's current state (public API calls that
     ``CooperativeController.tick`` makes; stateful stages keep stepping with increasing stamps)."""
     from coop_admittance.closed_chain import ClosedChain
-    from coop_estimator.grasp import Grasp
+    from coop_admittance.euler import rotation
+    from coop_estimator.grasp import Grasp, ObjectGrasp
     from coop_estimator.spatial import rpy_to_matrix
 
     c, cfg = cell.controller, cell.config
@@ -166,6 +170,8 @@ def isolated_stages(cell: Cell, reps: int) -> dict[str, float]:
 
     out["grasp"] = _loop(grasp_split, reps)
     h_o, h_int = grasp_split()
+    split = ObjectGrasp(p_obj_ee, 0)
+    out["alt_grasp_object_axes"] = _loop(lambda: split.split(rotation(x_od[3:]), h_e), reps)
     out["external"] = _loop(lambda: c.external.step(x_od, xd_od, xdd_od, h_o, DT), reps)
     x_or, xd_or, xdd_or = c.external.step(x_od, xd_od, xdd_od, h_o, DT)
     chain = ClosedChain(cfg.T_obj_ee[0])
@@ -235,10 +241,11 @@ def main() -> int:
     per_cycle_cpu = {str(n): round(_median_us(s), 2) for n, s in cpu.items()}
     p90 = {str(n): round(float(np.percentile(s, 90)) * 1e6, 2) for n, s in samples.items()}
     in_tick = {str(n): in_tick_stages(cell, args.ticks) for n, cell in cells.items()}
-    stages, receive = {}, {}  # last: the isolated calls leave the controllers' clocks ahead
+    stages, receive, alternatives = {}, {}, {}  # last: the isolated calls leave the controllers' clocks ahead
     for n, cell in cells.items():
         st = isolated_stages(cell, args.stage_reps)
         receive[str(n)] = round(st.pop("consensus_receive"), 2)
+        alternatives[str(n)] = {k[4:]: round(st.pop(k), 2) for k in list(st) if k.startswith("alt_")}
         st = {k: round(v, 2) for k, v in st.items()}
         st["sum"] = round(sum(st.values()), 2)
         stages[str(n)] = st
@@ -252,6 +259,7 @@ def main() -> int:
         "stage_us": stages,
         "stage_in_tick_us": in_tick,
         "receive_bank_us": receive,
+        "alternative_stage_us": alternatives,
         "growth": {"per_cycle_ratio": round(per_cycle[str(hi)] / per_cycle[str(lo)], 3),
                    "team_size_ratio": hi / lo},
         "protocol": {"ticks_per_repeat": args.ticks, "repeats": args.repeats, "stage_reps": args.stage_reps,
