@@ -7,7 +7,8 @@ Per tick of robot i, at the control instant t of its own arm sample (section VI)
    node has handed to :meth:`CooperativeController.receive_bank`, gives ^i h_e (eq 15): this is
    what robot i publishes for its out-neighbours,
 3. ^i h_o = G ^i h_e (eq 16) and the own internal part ^i h_Ii = Gamma_i V V^+ ^i h_e (eq 17), the
-   grasp matrix built on the virtual sticks of the current object reference,
+   grasp matrix on the virtual sticks of the current object reference (r_k = R_or p_k, the grasp
+   offsets turned with the reference; coop_estimator.grasp.ObjectGrasp),
 4. external admittance (eq 18-19) -> object reference x_or, closed chain (eq 10) -> x_di,
    internal admittance (eq 20) -> end-effector reference x_ri,
 5. CLIK in the robot's own base frame (the reference is moved with the NOMINAL calibration
@@ -56,7 +57,7 @@ from coop_estimator.consensus import ConsensusBank
 from coop_estimator.errors import ConfigurationError
 from coop_estimator.ft_sensor import FTProcessor, FTSensorConfig
 from coop_estimator.graph import CommunicationGraph
-from coop_estimator.grasp import Grasp
+from coop_estimator.grasp import ObjectGrasp
 from coop_estimator.momentum_observer import MomentumObserver, MomentumObserverConfig
 from coop_estimator.robot_model import PANDA_DEFAULT_FINGER_OPENING, PANDA_URDF, ROBOTS_DIR, UR10_URDF, RobotModel, RobotTerms
 from coop_estimator.spatial import pose_vector, rpy_to_matrix
@@ -295,6 +296,7 @@ class CooperativeController:
         self.internal = InternalAdmittance(cfg.internal, int_law)
         self.chain = ClosedChain(cfg.T_obj_ee[cfg.robot_id])
         self._p_obj_ee = np.array([T[:3, 3] for T in cfg.T_obj_ee])  # (N, 3) virtual sticks in obj axes
+        self.grasp = ObjectGrasp(self._p_obj_ee, cfg.robot_id)
         self.clik = Clik.from_model(self.model, cfg.clik)
         self.state = State.WAITING
         self.reason = "waiting for the own arm"
@@ -387,9 +389,8 @@ class CooperativeController:
         elif not self._filters_live:
             self._resume_filters(x_od, xd_od, xdd_od)
         ext = self.external.state
-        grasp = self._grasp(ext.x if ext.initialized else x_od)
-        h_o = grasp.object_wrench(h_e)                                              # eq 16
-        h_int = grasp.own_internal(h_e, cfg.robot_id)                               # eq 17
+        x_o = ext.x if ext.initialized else x_od
+        h_o, h_int = self.grasp.split(rpy_to_matrix(x_o[3:]), h_e)                 # eq 16, 17
         t6 = pc()
         st[5] = t6 - t5
         if warm:
@@ -463,10 +464,6 @@ class CooperativeController:
         h.setflags(write=False)
         self._h_wrist = h
         return h
-
-    def _grasp(self, x_o: np.ndarray) -> Grasp:
-        """Grasp matrix (eq 4-5) on the virtual sticks r_k = R_o p_obj_ee_k of the object pose x_o."""
-        return Grasp(self._p_obj_ee @ rpy_to_matrix(x_o[3:]).T)
 
     def _measured_pose(self, terms: RobotTerms) -> np.ndarray:
         """T_world_ee (4, 4) by forward kinematics and the nominal base (read-only)."""
