@@ -59,7 +59,8 @@ SPECS: tuple[ParamSpec, ...] = (
     ParamSpec("control.period_s", "double", 0.001, "Nominal control period [s] (1 ms FCI, 5 ms EtherCAT).",
               low=1e-4, high=0.1),
     ParamSpec("control.warmup_s", "double", 0.25,
-              "Both filters pass the desired motion through for this long after RUNNING starts [s].", low=0.0, high=60.0),
+              "Both filters pass the desired motion through for this long after the first entry into RUNNING, "
+              "while the observers converge [s].", low=0.0, high=60.0),
     ParamSpec("control.mode", "string", "lockstep",
               "lockstep: each tick waits for the in-neighbours' banks of the previous control instant; "
               "realtime: each tick uses the latest synchronized banks.", choices=("lockstep", "realtime")),
