@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import ctypes
 import os
+import shlex
 import signal
 import subprocess
 import time
@@ -181,7 +182,7 @@ class Supervisor:
             raise ConfigurationError("name", spec.name, "a child name not used yet in this run")
         log_path = self.log_dir / f"{spec.name}.log"
         with open(log_path, "ab") as log:
-            log.write(f"# {' '.join(spec.argv)}\n".encode())
+            log.write(("# " + shlex.join(spec.argv).replace("\n", "\\n") + "\n").encode())  # one header line
             log.flush()
             popen = subprocess.Popen(list(spec.argv), stdin=subprocess.DEVNULL, stdout=log, stderr=subprocess.STDOUT,
                                      env=self.child_env(), start_new_session=True,

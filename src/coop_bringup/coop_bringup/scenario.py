@@ -1,6 +1,7 @@
 """Experiment scenario files (``config/experiments/*.yaml``): load, validate, derive node parameters.
 
-A scenario holds everything one experiment needs::
+A scenario holds everything one experiment needs (``extends: BASE.yaml`` starts from another
+scenario and overrides some of it, see :func:`read_scenario_data`)::
 
     experiment:   name, duration_s, mode (lockstep | realtime), default case, seed, description
     scene:        the bridge's scene (docs/bridge.md), inline; or scene_file: path relative to this file
@@ -161,13 +162,58 @@ def load_scenario(path: str | Path) -> Scenario:
         ConfigurationError: a missing file or a bad field, named by its dotted path.
     """
     p = Path(path)
-    if not p.is_file():
-        raise ConfigurationError("scenario", str(path), "an existing YAML file")
+    return scenario_from_mapping(read_scenario_data(p), p)
+
+
+def read_scenario_data(path: Path, _seen: tuple[Path, ...] = ()) -> dict:
+    """The raw mapping of a scenario file with its ``extends:`` chain resolved.
+
+    ``extends: BASE.yaml`` (relative to the file) takes every section of the base scenario and
+    overrides it with this file's: mappings merge key by key (recursively), anything else
+    (numbers, lists, the ``scene`` robots list) is replaced. A relative ``scene_file`` of the base
+    stays relative to the base.
+
+    Raises:
+        ConfigurationError: a missing file, bad YAML, or an ``extends`` cycle.
+    """
+    if not path.is_file():
+        field_ = "extends" if _seen else "scenario"
+        raise ConfigurationError(field_, str(path), "an existing YAML file")
+    resolved = path.resolve()
+    if resolved in _seen:
+        raise ConfigurationError("extends", str(path), "no cycle of extends (" +
+                                 " -> ".join(str(x.name) for x in (*_seen, resolved)) + ")")
     try:
-        data = yaml.safe_load(p.read_text())
+        data = yaml.safe_load(path.read_text())
     except yaml.YAMLError as exc:
         raise ConfigurationError("scenario", str(path), f"valid YAML ({exc})") from exc
-    return scenario_from_mapping(data, p)
+    if not isinstance(data, Mapping) or "extends" not in data:
+        return data
+    data = dict(data)
+    base_name = data.pop("extends")
+    if not isinstance(base_name, str):
+        raise ConfigurationError("extends", base_name, "the path of a base scenario file")
+    base_path = path.parent / base_name
+    base = read_scenario_data(base_path, (*_seen, resolved))
+    if not isinstance(base, Mapping):
+        raise ConfigurationError("extends", base_name, "a base scenario that is a YAML mapping")
+    base = copy.deepcopy(dict(base))
+    if "scene_file" in base and "scene" not in data and "scene_file" not in data:
+        base["scene_file"] = str((base_path.parent / str(base["scene_file"])).resolve())
+    if "scene" in data:
+        base.pop("scene_file", None)
+    if "scene_file" in data:
+        base.pop("scene", None)
+    return _merge(base, data)
+
+
+def _merge(base: dict, over: Mapping) -> dict:
+    for key, value in over.items():
+        if isinstance(value, Mapping) and isinstance(base.get(key), Mapping):
+            base[key] = _merge(dict(base[key]), value)
+        else:
+            base[key] = copy.deepcopy(value)
+    return base
 
 
 def scenario_from_mapping(data: Any, path: Path) -> Scenario:

@@ -46,7 +46,7 @@ import yaml
 from coop_bringup import ros2_run
 from coop_bringup.domain import claim_domain
 from coop_bringup.processes import ChildFailed, ChildSpec, Supervisor, describe_returncode
-from coop_bringup.scenario import Scenario, ros_params_file
+from coop_bringup.scenario import Scenario, read_scenario_data, ros_params_file
 from coop_estimator import topics
 from coop_estimator.errors import ConfigurationError, CoopError
 
@@ -118,6 +118,7 @@ class RunPlan:
     duration_s: float
     children: dict[str, ChildSpec]
     recorded: tuple[str, ...]
+    marker: str = ""
 
     @property
     def bag(self) -> Path:
@@ -168,7 +169,11 @@ def prepare(scenario: Scenario, out: str | Path, case: str | None = None, mode: 
                 target.unlink()
     for d in ("params", "logs", "stats"):
         (out / d).mkdir(parents=True, exist_ok=True)
-    shutil.copyfile(scenario.path, out / "scenario.yaml")
+    resolved = read_scenario_data(Path(scenario.path))
+    resolved.pop("scene_file", None)
+    resolved["scene"] = scenario.scene_data
+    (out / "scenario.yaml").write_text(f"# resolved copy of {Path(scenario.path).resolve()} (extends and scene_file "
+                                       "inlined), as run\n" + yaml.safe_dump(resolved, sort_keys=False))
     scene_file = out / "scene.yaml"
     scene_file.write_text(yaml.safe_dump({"scene": scenario.scene_data}, sort_keys=False))
     recorded = recorded_topics(scenario)
@@ -189,7 +194,8 @@ def prepare(scenario: Scenario, out: str | Path, case: str | None = None, mode: 
                                         stats_file=str(out / "stats" / "bridge.json"))
     bridge.setdefault("start_timeout_s", 120.0)
     children[BRIDGE_NODE] = _node_spec(out, BRIDGE_NODE, "coop_sim_bridge", "bridge_node", bridge, may_finish=True)
-    plan = RunPlan(out, scenario, case, mode, duration, children, tuple(recorded))
+    marker = f"{scenario.name}-{case}-{uuid.uuid4().hex[:12]}"
+    plan = RunPlan(out, scenario, case, mode, duration, children, tuple(recorded), marker)
     (out / "run.json").write_text(json.dumps(plan_json(plan), indent=2))
     return plan
 
@@ -200,7 +206,8 @@ def plan_json(plan: RunPlan) -> dict[str, Any]:
     return {"scenario": s.name, "scenario_file": str(s.path), "case": plan.case, "mode": plan.mode,
             "duration_s": plan.duration_s, "n_robots": s.n_robots, "timestep_s": s.scene.physics.timestep,
             "metrics": {"wrench_floor_N": s.metrics_option("wrench_floor_N"), "t_start_s": s.metrics_option("t_start_s")},
-            "recorded_topics": list(plan.recorded), "commands": {n: list(c.argv) for n, c in plan.children.items()}}
+            "marker": plan.marker, "recorded_topics": list(plan.recorded),
+            "commands": {n: list(c.argv) for n, c in plan.children.items()}}
 
 
 def _node_spec(out: Path, name: str, package: str, executable: str, params: dict, stop_order: int = 0,
@@ -373,7 +380,7 @@ def run_trial(plan: RunPlan, progress: Progress | None = None, log: Callable[[st
     say = log or (lambda text: print(text, file=sys.stderr, flush=True))
     progress = progress or Progress(plan.duration_s, enabled=False)
     scenario = plan.scenario
-    marker = f"{plan.scenario.name}-{plan.case}-{uuid.uuid4().hex[:12]}"
+    marker = plan.marker or f"{plan.scenario.name}-{plan.case}-{uuid.uuid4().hex[:12]}"
     claim = claim_domain()
     result = TrialResult(ok=False, domain_id=claim.domain_id, marker=marker, sim_time_s=0.0)
     t0 = time.monotonic()

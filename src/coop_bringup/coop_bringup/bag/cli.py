@@ -6,6 +6,12 @@ installable here). Recording is the ``bag_recorder`` node (``ros2 run coop_bring
                       [--delay S] [--wait-for-subscribers S] [--queue-depth N]
                       [--qos-profile-overrides-path FILE]
     coop-bag recover BAG [--no-backup]
+    coop-bag replay-node BAG --robot K [--tolerance X] [--json] [--set NAME=VALUE ...]
+
+``replay-node`` re-runs robot K's controller on its recorded inputs (a coop-experiment run's bag:
+the parameters come from the run's ``params/``) and reports the largest difference between the
+produced and the recorded banks and commands; it exits 1 when that exceeds ``--tolerance``
+(default 0: a lockstep run replays exactly). See :mod:`coop_bringup.replay`.
 
 Exit codes: 0 success (also a play stopped by Ctrl-C), 1 a bad bag or argument, 2 usage.
 """
@@ -113,11 +119,33 @@ def cmd_play(ns: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_replay_node(ns: argparse.Namespace) -> int:
+    import json
+
+    from ..replay import replay_node
+
+    import yaml
+
+    overrides = {}
+    for item in ns.set or []:
+        name, sep, text = item.partition("=")
+        if not sep or not name:
+            raise ConfigurationError("--set", item, "NAME=VALUE (a robot-node parameter, VALUE in YAML)")
+        overrides[name] = yaml.safe_load(text)
+    report = replay_node(ns.bag, ns.robot, overrides)
+    print(json.dumps(report.to_json(), indent=2) if ns.json else report.summary())
+    if not report.max_diff <= ns.tolerance:
+        print(f"replay-node: largest difference {report.max_diff:.6g} exceeds the tolerance {ns.tolerance:g}",
+              file=sys.stderr)
+        return 1
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="coop-bag", description="Inspect, replay and repair rosbag2 (MCAP) bags. Record with "
         "'ros2 run coop_bringup bag_recorder' (see its --help).")
-    sub = parser.add_subparsers(dest="verb", required=True, metavar="{info,play,recover}")
+    sub = parser.add_subparsers(dest="verb", required=True, metavar="{info,play,recover,replay-node}")
 
     p = sub.add_parser("info", help="Print a bag's duration, times, message counts and topics.")
     p.add_argument("bag", help="bag directory (or an .mcap file)")
@@ -146,6 +174,17 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("bag", help="bag directory")
     p.add_argument("--no-backup", action="store_true", help="do not keep the damaged file as <file>.truncated")
     p.set_defaults(func=cmd_recover)
+
+    p = sub.add_parser("replay-node", help="Re-run one robot's controller on its recorded inputs and compare "
+                       "its outputs with the recorded ones (coop-experiment runs).")
+    p.add_argument("bag", help="bag directory of a coop-experiment run (DIR/bag) or the run directory")
+    p.add_argument("--robot", type=int, required=True, metavar="K", help="robot id to replay")
+    p.add_argument("--tolerance", type=float, default=0.0, metavar="X",
+                   help="largest accepted difference [N, N m, rad/s]; exit 1 above it (default 0: exact)")
+    p.add_argument("--json", action="store_true", help="print the report as JSON")
+    p.add_argument("--set", nargs="+", metavar="NAME=VALUE",
+                   help="what-if: replay with these robot-node parameters changed (e.g. observer.gain=[30.0])")
+    p.set_defaults(func=cmd_replay_node)
     return parser
 
 

@@ -1,0 +1,165 @@
+"""An in-process twin of a lockstep trial: the bridge's :class:`CellSimulation` and every robot's
+:class:`CooperativeController` in one Python process, with the lockstep protocol's data flow
+(each tick merges the in-neighbours' banks of the previous control instant; every command acts
+during the step of the state it answers; the arm status reaches the controller before its next
+tick). No ROS, no processes: for tuning a scenario quickly (``coop-experiment tune``) and for
+checking the process-based run against it. It is not the experiment: ``coop-experiment run`` is.
+
+Panda (FCI) arms only (one sample per physics step).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from typing import Callable
+
+import numpy as np
+
+from coop_bringup.scenario import Scenario
+from coop_estimator.errors import ConfigurationError
+
+
+@dataclass(frozen=True)
+class InProcessRun:
+    """Arrays of an in-process trial (T physics steps, N robots), shapes as in metrics.RunData.
+
+    Attributes:
+        t_ns (T,); bank (N, T, N, 6) every robot's published bank; command (N, T, n);
+        gamma (N, T, 6) each robot's estimated environment wrench (external filter input);
+        h_int_est (N, T, 6) its own internal wrench estimate (eq 17); x_or (N, T, 6) object reference;
+        gt_pose (T, 7) [p; q xyzw]; gt_h (T, N, 6); gt_p_ee (T, N, 3); gt_env (T, 6); gt_contact (T,);
+        first_contact_time [s] (-1 if none); codes: final arm codes; faults: (robot, t [s], text) of
+        every arm error; wall_s: wall time of the loop [s]; qd (N, T, n) measured joint velocities.
+    """
+
+    t_ns: np.ndarray
+    bank: np.ndarray
+    command: np.ndarray
+    qd: np.ndarray
+    gamma: np.ndarray
+    h_int_est: np.ndarray
+    x_or: np.ndarray
+    gt_pose: np.ndarray
+    gt_h: np.ndarray
+    gt_p_ee: np.ndarray
+    gt_env: np.ndarray
+    gt_contact: np.ndarray
+    first_contact_time: float
+    codes: tuple[str, ...]
+    faults: tuple[tuple[int, float, str], ...]
+    wall_s: float
+
+
+def simulate(scenario: Scenario, case: str, duration_s: float | None = None,
+             progress: Callable[[float], None] | None = None) -> InProcessRun:
+    """Run ``case`` of ``scenario`` for ``duration_s`` [s] of simulated time (module docstring).
+
+    Raises:
+        ConfigurationError: a robot that is not a Panda on the FCI, an unknown case.
+    """
+    from coop_admittance.controller import ArmSample, CooperativeController
+    from coop_admittance.robot_params import build, defaults
+    from coop_sim_bridge.cell import CellSimulation
+
+    if any(r.profile != "panda_fci" for r in scenario.scene.robots):
+        raise ConfigurationError("scene.robots", [r.profile for r in scenario.scene.robots],
+                                 "Panda FCI arms only (the in-process twin)")
+    duration = scenario.duration_s if duration_s is None else float(duration_s)
+    ids = [r.id for r in scenario.scene.robots]
+    n_r = len(ids)
+    team = {k: CooperativeController(build({**defaults(), **scenario.robot_parameters(k, case, "lockstep")})[0])
+            for k in ids}
+    cell = CellSimulation(scenario.scene)
+    steps = int(round(duration / scenario.scene.physics.timestep))
+    nj = team[ids[0]].model.n
+    bank = np.zeros((n_r, steps, n_r, 6))
+    command = np.zeros((n_r, steps, nj))
+    qd = np.zeros((n_r, steps, nj))
+    gamma = np.zeros((n_r, steps, 6))
+    h_int_est = np.zeros((n_r, steps, 6))
+    x_or = np.zeros((n_r, steps, 6))
+    gt_pose = np.zeros((steps, 7))
+    gt_h = np.zeros((steps, n_r, 6))
+    gt_p = np.zeros((steps, n_r, 3))
+    gt_env = np.zeros((steps, 6))
+    contact = np.zeros(steps, dtype=bool)
+    t_ns = np.zeros(steps, dtype=np.int64)
+    published: dict[int, tuple[float, np.ndarray]] = {}
+    last_code = {k: "OK" for k in ids}
+    faults: list[tuple[int, float, str]] = []
+    first = -1.0
+    t0 = time.perf_counter()
+    for s in range(steps):
+        samples = cell.begin_step()
+        new = {}
+        for smp in samples:
+            k = smp.robot_id
+            c = team[k]
+            for j in c.config.in_neighbours:
+                if j in published:
+                    c.receive_bank(j, *published[j])
+            r = c.tick(ArmSample(smp.stamp_ns * 1e-9, smp.seq, smp.position, smp.velocity, smp.effort))
+            new[k] = (smp.stamp_ns * 1e-9, r.bank)
+            bank[k, s] = r.bank
+            command[k, s] = r.command
+            qd[k, s] = smp.velocity
+            gamma[k, s] = r.gamma_env
+            h_int_est[k, s] = r.h_int
+            x_or[k, s] = r.x_or
+            cell.submit(k, smp.seq, 0, r.command)
+        published.update(new)
+        out = cell.finish_step()
+        gt = out.ground_truth
+        t_ns[s] = out.stamp_ns
+        w, x, y, z = gt.object_quaternion
+        gt_pose[s] = [*gt.object_position, x, y, z, w]
+        gt_h[s] = gt.grasp_wrenches
+        gt_p[s] = gt.ee_positions
+        gt_env[s] = gt.environment_wrench
+        contact[s] = gt.in_contact
+        first = gt.first_contact_time
+        for k in ids:
+            st = cell.status(k)
+            if st.code.name != last_code[k]:
+                last_code[k] = st.code.name
+                team[k].set_arm_status(st.code.name == "OK", st.text)
+                if st.code.name != "OK":
+                    faults.append((k, out.stamp_ns * 1e-9, st.text))
+        if progress is not None and s % 500 == 0:
+            progress(out.stamp_ns * 1e-9)
+    return InProcessRun(t_ns, bank, command, qd, gamma, h_int_est, x_or, gt_pose, gt_h, gt_p, gt_env, contact, float(first),
+                        tuple(last_code[k] for k in ids), tuple(faults), time.perf_counter() - t0)
+
+
+def summary(run: InProcessRun, scenario: Scenario, case: str) -> dict[str, float | None | str]:
+    """The main metrics (coop_bringup.metrics definitions) of an in-process run, flat."""
+    from coop_admittance.robot_params import build, defaults
+    from coop_bringup import metrics as M
+
+    ids = [r.id for r in scenario.scene.robots]
+    floor, t_start = scenario.metrics_option("wrench_floor_N"), scenario.metrics_option("t_start_s")
+    bank_t = {k: run.t_ns for k in ids}
+    banks = {k: run.bank[j] for j, k in enumerate(ids)}
+    cons = M.consensus_errors(bank_t, banks, floor, t_start)
+    dt_ns = int(round(scenario.scene.physics.timestep * 1e9))
+    meas = M.measurement_errors(bank_t, banks, run.t_ns, run.gt_h, dt_ns, floor, t_start)
+    t = run.t_ns * 1e-9
+    h_int = M.internal_wrenches(run.gt_pose[:, :3], run.gt_p_ee, run.gt_h)
+    window = t >= t_start
+    tc = M.first_true_time(t, run.gt_contact)
+    after = t >= tc if tc is not None else np.zeros(t.shape, dtype=bool)
+    config = build({**defaults(), **scenario.robot_parameters(ids[0], case, "lockstep")})[0]
+    x_od = config.trajectory(t - config.t_start).x
+    worst = max(cons.items(), key=lambda kv: kv[1].max if np.isfinite(kv[1].max) else -1.0)
+    f_env = np.linalg.norm(run.gt_env[after, :3], axis=1)
+    return {"case": case, "contact_s": tc, "estimation": worst[1].max, "estimation_at": worst[1].argmax_t,
+            "estimation_pair": f"{worst[0][0]}<-{worst[0][1]}",
+            "measurement": max(s.max for s in meas.values()),
+            "ext_peak": float(f_env.max()) if f_env.size else None,
+            "ext_rms": M.rms_norm(run.gt_env[after, :3]) if after.any() else None,
+            "int_rms_f": M.rms_norm(h_int[window][..., :3]), "int_rms_m": M.rms_norm(h_int[window][..., 3:]),
+            "pos_err": float(np.max(np.linalg.norm(x_od[:, :3] - run.gt_pose[:, :3], axis=1))),
+            "ori_err": float(np.max(M.rotation_angle(M.quaternions_from_rpy(x_od[:, 3:]), run.gt_pose[:, 3:]))),
+            "faults": "; ".join(f"robot {k} at {ts:.2f} s: {text}" for k, ts, text in run.faults),
+            "wall_s": run.wall_s}

@@ -1,0 +1,162 @@
+"""coop_bringup.metrics on synthetic arrays with closed-form answers (no bag, no ROS)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from coop_bringup import metrics as M
+from coop_estimator.errors import ConfigurationError
+from coop_estimator.grasp import Grasp
+from coop_estimator.spatial import quaternion_from_rpy, rpy_to_matrix
+
+RNG = np.random.default_rng(20240601)
+
+
+def test_wrench_norm_is_the_euclidean_norm_of_force_and_moment():
+    h = np.array([[3.0, 4.0, 0.0, 0.0, 0.0, 12.0], [0.0] * 6])
+    np.testing.assert_allclose(M.wrench_norm(h), [13.0, 0.0], atol=1e-15)
+    with pytest.raises(ConfigurationError):
+        M.wrench_norm(np.zeros((2, 5)))
+
+
+def test_normalized_error_and_its_floor():
+    ref = np.array([[3.0, 4.0, 0, 0, 0, 0], [0.5, 0, 0, 0, 0, 0]])   # |ref| = 5 and 0.5
+    est = ref + np.array([[0, 0, 0, 0, 0.5, 0], [0.1, 0, 0, 0, 0, 0]])
+    e = M.normalized_error(est, ref, floor=1.0)
+    np.testing.assert_allclose(e[0], 0.1, atol=1e-15)
+    assert math.isnan(e[1])                                         # below the floor: not evaluated
+    np.testing.assert_allclose(M.normalized_error(est, ref, floor=0.0)[1], 0.2, atol=1e-15)
+    with pytest.raises(ConfigurationError):
+        M.normalized_error(est, ref, floor=-1.0)
+
+
+def _banks(n_robots: int, steps: int, eps: dict[tuple[int, int], float]):
+    """Robot k's own wrench h_k(t) random; robot i's estimate of k = h_k (1 + eps[i, k])."""
+    t = np.arange(steps, dtype=np.int64) * 1_000_000
+    own = RNG.normal(size=(steps, n_robots, 6)) + 3.0
+    banks = {}
+    for i in range(n_robots):
+        b = own.copy()
+        for k in range(n_robots):
+            if k != i:
+                b[:, k] *= 1.0 + eps.get((i, k), 0.0)
+        banks[i] = b
+    return {i: t for i in range(n_robots)}, banks
+
+
+def test_consensus_errors_recover_a_known_relative_error_per_pair():
+    eps = {(0, 1): 0.03, (0, 2): 0.01, (1, 0): 0.002, (1, 2): 0.0, (2, 0): 0.05, (2, 1): 0.04}
+    bank_t, banks = _banks(3, 200, eps)
+    errs = M.consensus_errors(bank_t, banks, floor=0.0, t_start=0.05)
+    assert set(errs) == set(eps)
+    for pair, value in eps.items():
+        s = errs[pair]
+        assert s.t[0] == pytest.approx(0.05) and len(s.t) == 150    # t_start drops the first 50 samples
+        np.testing.assert_allclose(s.e, value, atol=1e-12)           # |eps h| / |h| = eps
+    assert max(s.max for s in errs.values()) == pytest.approx(0.05, abs=1e-12)
+
+
+def test_consensus_errors_align_by_stamp():
+    bank_t, banks = _banks(2, 10, {(0, 1): 0.1, (1, 0): 0.1})
+    # robot 1 lost its stamps 3 and 4: the comparison uses the common stamps only, correctly paired
+    keep = np.array([s not in (3, 4) for s in range(10)])
+    bank_t[1] = bank_t[1][keep]
+    banks[1] = banks[1][keep]
+    errs = M.consensus_errors(bank_t, banks, floor=0.0)
+    assert len(errs[(0, 1)].t) == 8
+    np.testing.assert_allclose(errs[(0, 1)].e, 0.1, atol=1e-12)
+    banks[1] = banks[1][::-1].copy()   # pairing by position instead of stamp would now be wrong
+    assert not np.allclose(M.consensus_errors(bank_t, banks, floor=0.0)[(0, 1)].e, 0.1)
+
+
+def test_measurement_error_compares_with_the_truth_of_the_previous_step():
+    steps, dt = 50, 1_000_000
+    gt_t = np.arange(steps, dtype=np.int64) * dt
+    gt_h = np.zeros((steps, 1, 6))
+    gt_h[:, 0, 2] = 2.0 + 0.1 * np.arange(steps)                 # a ramp [N]
+    bank = {0: np.zeros((steps, 1, 6))}
+    bank[0][1:, 0] = gt_h[:-1, 0]                                  # the sample at t knows the step before
+    errs = M.measurement_errors({0: gt_t}, bank, gt_t, gt_h, dt, floor=1.0)
+    assert len(errs[0].t) == steps - 1
+    np.testing.assert_allclose(errs[0].e, 0.0, atol=1e-15)
+    same_stamp = {0: gt_h.copy()}                                  # equal to the truth at the same stamp:
+    e = M.measurement_errors({0: gt_t}, same_stamp, gt_t, gt_h, dt, floor=1.0)[0].e
+    np.testing.assert_allclose(e, 0.1 / (2.0 + 0.1 * np.arange(steps - 1)), atol=1e-12)  # one ramp step off
+
+
+def test_internal_wrench_of_a_pure_squeeze_and_of_a_pure_load():
+    p_o = np.zeros((2, 3))
+    p_ee = np.array([[[0.0, 0.3, 0.0], [0.0, -0.3, 0.0]]] * 2)
+    squeeze = np.array([[0.0, -5.0, 0.0, 0, 0, 0], [0.0, 5.0, 0.0, 0, 0, 0]])  # along the line of the grasps
+    grasp = Grasp.from_points(p_ee[0], p_o[0])
+    load = grasp.distribute(RNG.normal(size=6))                               # G^+ h_o: no internal part
+    h = np.stack([squeeze, load])
+    h_int = M.internal_wrenches(p_o, p_ee, h)
+    np.testing.assert_allclose(h_int[0], squeeze, atol=1e-12)
+    np.testing.assert_allclose(h_int[1], 0.0, atol=1e-12)
+    np.testing.assert_allclose(grasp.object_wrench(h_int[0]), 0.0, atol=1e-12)   # G h_I = 0
+
+
+def test_rotation_angle_and_quaternion_conversions():
+    phi = RNG.uniform(-0.5, 0.5, size=(20, 3))
+    q = M.quaternions_from_rpy(phi)
+    for a, b in zip(q, phi):
+        np.testing.assert_allclose(a, quaternion_from_rpy(b), atol=1e-15)
+    np.testing.assert_allclose(M.rpy_from_quaternions(q), phi, atol=1e-12)
+    angle = 0.3
+    q_z = M.quaternions_from_rpy(phi + np.array([0.0, 0.0, angle]))
+    # R(phi + [0,0,a]) = Rz(a) R(phi): the relative rotation has angle a exactly
+    np.testing.assert_allclose(M.rotation_angle(q, q_z), angle, atol=1e-12)
+    R0, R1 = rpy_to_matrix(phi[0]), rpy_to_matrix(phi[1])
+    expected = np.arccos(np.clip((np.trace(R0.T @ R1) - 1) / 2, -1, 1))
+    np.testing.assert_allclose(M.rotation_angle(q[0], q[1]), expected, atol=1e-9)
+
+
+def test_rpy_from_quaternions_is_continuous_through_pi():
+    yaw = np.linspace(3.0, 3.3, 31)                                # crosses +pi
+    phi = np.stack([np.zeros_like(yaw), np.zeros_like(yaw), yaw], axis=1)
+    np.testing.assert_allclose(M.rpy_from_quaternions(M.quaternions_from_rpy(phi))[:, 2], yaw, atol=1e-12)
+
+
+def test_rms_first_contact_rate_and_reduction():
+    v = np.array([[3.0, 4.0, 0.0], [0.0, 0.0, 0.0]])
+    assert M.rms_norm(v) == pytest.approx(math.sqrt(12.5))
+    assert math.isnan(M.rms_norm(np.zeros((0, 3))))
+    assert M.first_true_time(np.array([0.0, 0.1, 0.2]), np.array([False, True, True])) == pytest.approx(0.1)
+    assert M.first_true_time(np.array([0.0, 0.1]), np.array([False, False])) is None
+    assert M.effective_rate(np.array([0.001, 0.002, 0.001, 0.0])) == pytest.approx(1000.0)
+    ok = M.reduction_check(4.0, 10.0)
+    assert ok["reached"] and ok["ratio"] == pytest.approx(0.4)
+    assert not M.reduction_check(6.0, 10.0)["reached"]
+    assert not M.reduction_check(1.0, 0.0)["reached"]
+
+
+def _case(ext: float, internal: float, est: float) -> dict:
+    values = {"estimation": {"max_normalized_error": est}, "measurement": {"max_normalized_error": 0.1},
+              "control": {"effective_rate_hz": {"robot_0": 250.0}, "missed_cycles": 0}, "contact": {"time_s": 11.0},
+              "wrench": {"external": {"peak_force_after_contact": ext, "rms_force": ext / 2},
+                         "internal": {"rms_force": internal, "rms_torque": internal / 10}},
+              "tracking": {"max_position_error": 0.01, "max_orientation_error": 0.02}}
+    return values
+
+
+def test_comparison_targets_against_the_positional_case():
+    per_case = {"positional": _case(100.0, 10.0, 0.03), "external": _case(40.0, 9.0, 0.02),
+                "internal": _case(90.0, 6.0, 0.01), "full": _case(45.0, 4.0, 0.04)}
+    c = M.comparison(per_case)
+    t = c["targets"]
+    assert t["estimation"]["reached"] and not t["estimation"]["goal_reached"]   # worst case 0.04
+    assert t["external"]["reached"] and t["external"]["ratio"] == pytest.approx(0.4)
+    assert not t["internal"]["reached"] and t["internal"]["ratio"] == pytest.approx(0.6)
+    assert t["full"]["reached"] and t["full"]["external"]["ratio"] == pytest.approx(0.45)
+    assert c["cases"]["full"]["wrench.internal.rms_force"] == 4.0
+    assert set(c["cases"]["positional"]) == set(M.REQUIRED_KEYS)
+
+
+def test_lookup_of_dotted_keys():
+    assert M.lookup({"a": {"b": 1}}, "a.b") == 1
+    with pytest.raises(KeyError):
+        M.lookup({"a": {}}, "a.b")

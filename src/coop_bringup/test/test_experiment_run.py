@@ -1,0 +1,248 @@
+"""``coop-experiment`` with real processes on the CI-sized scenario (config/experiments/panda3_board_ci.yaml,
+3 s of simulated time, contact at ~1.7 s): processes start, run and stop; the bag decodes with an
+independent reader (``rosbags``) with every expected topic and >= 95 % of the expected messages;
+metrics.json has every key with a finite value; offline replay reproduces each robot's outputs
+exactly; Ctrl-C mid-run and a killed child leave no process behind; a truncated bag is recovered.
+
+The full run happens once per module (``ci_run``); the interruption tests start their own runs
+and stop them early. Every run checks /proc for processes carrying its marker at the end.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import shutil
+import signal
+import subprocess
+import time
+from pathlib import Path
+
+import pytest
+from rosbags.rosbag2 import Reader as RosbagsReader
+from rosbags.typesys import Stores, get_types_from_msg, get_typestore
+
+from coop_bringup import ros2_run
+from coop_bringup.bag import BagReader
+from coop_bringup.bag.schema import normalize_type_name, split_definition
+from coop_bringup.metrics import REQUIRED_KEYS, lookup
+from coop_bringup.processes import pids_with_marker
+from coop_estimator.errors import ConfigurationError
+
+pytestmark = pytest.mark.integration
+
+WS = Path(__file__).resolve().parents[3]
+CI = WS / "config" / "experiments" / "panda3_board_ci.yaml"
+N_ROBOTS = 3
+RUN_TIMEOUT_S = 600
+
+
+def _cli(*args: str) -> list[str]:
+    return ros2_run.command("coop_bringup", "coop-experiment", list(args))
+
+
+def _bag_cli(*args: str) -> list[str]:
+    return ros2_run.command("coop_bringup", "coop-bag", list(args))
+
+
+@pytest.fixture(scope="module")
+def ci_run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("ci") / "run"
+    done = subprocess.run(_cli("run", str(CI), "--case", "full", "--out", str(out), "--no-progress"),
+                          capture_output=True, text=True, timeout=RUN_TIMEOUT_S)
+    info = json.loads((out / "run.json").read_text()) if (out / "run.json").is_file() else {}
+    leftovers = pids_with_marker(info.get("marker", "none"))
+    for pid in leftovers:
+        os.kill(pid, signal.SIGKILL)
+    return out, done, info, leftovers
+
+
+def test_run_starts_runs_and_stops_every_process(ci_run):
+    out, done, info, leftovers = ci_run
+    assert done.returncode == 0, done.stderr[-3000:]
+    assert leftovers == []
+    assert info["ok"] and info["sim_time_s"] == pytest.approx(3.0)
+    assert info["exit_codes"] == {"bag_recorder": 0, "bridge": 0, "robot_0": 0, "robot_1": 0, "robot_2": 0}
+    assert info["final_states"] == {"0": "RUNNING", "1": "RUNNING", "2": "RUNNING"}
+    assert info["warnings"] == []
+    for rel in ("bag/metadata.yaml", "metrics.json", "report.md", "scenario.yaml", "scene.yaml",
+                "params/robot_0.yaml", "params/bridge.yaml", "params/bag_recorder.yaml",
+                "logs/bridge.log", "logs/robot_2.log", "stats/bridge.json", "stats/robot_1.json"):
+        assert (out / rel).is_file(), rel
+    figures = sorted(p.name for p in (out / "figures").glob("*.png"))
+    assert figures == ["estimation_error.png", "measurement_error.png", "tracking.png", "wrenches.png"]
+    report = (out / "report.md").read_text()
+    assert "estimation.max_normalized_error" in report and "![wrenches](figures/wrenches.png)" in report
+
+
+def _rosbags_decode(bag: Path) -> dict[str, int]:
+    """Decode every message with rosbags, types registered from the bag's own schemas."""
+    store = get_typestore(Stores.EMPTY)
+    counts: dict[str, int] = {}
+    with RosbagsReader(bag) as reader:
+        assert reader.ros_distro == "jazzy"
+        for c in reader.connections:
+            for block, text in split_definition(c.msgdef.data):
+                try:
+                    store.register(get_types_from_msg(text, normalize_type_name(block) if block else c.msgtype))
+                except Exception:  # already registered by another connection (same type)
+                    pass
+        for c, _t, raw in reader.messages():
+            msg = store.deserialize_cdr(raw, c.msgtype)
+            if c.msgtype == "coop_msgs/msg/WrenchBank":
+                assert len(msg.wrenches) == 6 * N_ROBOTS
+            counts[c.topic] = counts.get(c.topic, 0) + 1
+    return counts
+
+
+def test_the_bag_decodes_with_rosbags_with_every_topic_and_message(ci_run):
+    out, done, info, _ = ci_run
+    assert done.returncode == 0, done.stderr[-3000:]
+    counts = _rosbags_decode(out / "bag")
+    steps = json.loads((out / "stats" / "bridge.json").read_text())["steps"]
+    assert steps == 3000
+    expected = {"/clock": steps, "/ground_truth/state": steps}
+    for k in range(N_ROBOTS):
+        expected.update({f"/robot_{k}/arm_state": steps, f"/robot_{k}/joint_command": steps,
+                         f"/robot_{k}/wrench_bank": steps, f"/robot_{k}/controller_status": steps // 10,
+                         f"/robot_{k}/arm_status": steps // 100})
+    assert set(counts) == set(expected) == set(info["recorded_topics"])
+    short = {t: (counts[t], n) for t, n in expected.items() if counts[t] < 0.95 * n}
+    assert not short, short
+    # the first messages are there too (the recorder subscribed before the first step)
+    with BagReader(out / "bag") as reader:
+        for k in range(N_ROBOTS):
+            stamps = reader.arrays(f"/robot_{k}/arm_state", ["header.stamp"])["header.stamp"]
+            assert stamps.min() == 0
+
+
+def test_metrics_json_has_every_key_with_finite_values(ci_run):
+    out, done, _, _ = ci_run
+    assert done.returncode == 0, done.stderr[-3000:]
+    values = json.loads((out / "metrics.json").read_text())
+    for key in REQUIRED_KEYS:
+        value = lookup(values, key)
+        numbers = list(value.values()) if isinstance(value, dict) else [value]
+        assert numbers and all(isinstance(x, (int, float)) and math.isfinite(x) for x in numbers), (key, value)
+        assert key in values["units"]
+    assert 1.0 < values["contact"]["time_s"] < 3.0                      # the CI variant has its contact
+    assert values["control"]["effective_rate_sim_hz"] == {f"robot_{k}": pytest.approx(1000.0) for k in range(3)}
+    assert all(c >= 0.95 for c in values["recording"]["completeness"].values())
+
+
+@pytest.mark.parametrize("robot", range(N_ROBOTS))
+def test_offline_replay_reproduces_the_recorded_outputs(ci_run, robot):
+    out, done, _, _ = ci_run
+    assert done.returncode == 0, done.stderr[-3000:]
+    rep = subprocess.run(_bag_cli("replay-node", str(out / "bag"), "--robot", str(robot), "--json"),
+                         capture_output=True, text=True, timeout=300)
+    assert rep.returncode == 0, rep.stdout + rep.stderr
+    report = json.loads(rep.stdout)
+    assert report["ticks"] == 3000 and report["commands"] == 3000
+    assert report["max_bank_diff"] == 0.0 and report["max_command_diff"] == 0.0   # lockstep: bitwise
+    assert report["merges_checked"] > 0 and report["merges_followed"] == 0
+
+
+def test_offline_replay_sees_a_changed_parameter(ci_run):
+    """The comparison can fail: another consensus gain changes robot 1's bank on the same inputs."""
+    from coop_bringup.replay import replay_node
+
+    out, done, _, _ = ci_run
+    assert done.returncode == 0, done.stderr[-3000:]
+    report = replay_node(out / "bag", 1, {"consensus.k0": 400.0})
+    assert report.max_bank_diff > 1e-3 and report.max_command_diff > 0.0
+
+
+def test_a_truncated_bag_is_recovered(ci_run, tmp_path):
+    out, done, _, _ = ci_run
+    assert done.returncode == 0, done.stderr[-3000:]
+    bag = tmp_path / "bag"
+    shutil.copytree(out / "bag", bag)
+    (bag / "metadata.yaml").unlink()                                    # as after a SIGKILL of the recorder
+    mcap = next(bag.glob("*.mcap"))
+    total = BagReader(out / "bag").message_count()
+    with open(mcap, "r+b") as f:
+        f.truncate(int(mcap.stat().st_size * 0.6))
+    with pytest.raises(ConfigurationError):
+        BagReader(bag)
+    rec = subprocess.run(_bag_cli("recover", str(bag)), capture_output=True, text=True, timeout=120)
+    assert rec.returncode == 0, rec.stderr
+    with BagReader(bag) as reader:
+        kept = reader.message_count()
+        assert 0.4 * total < kept < total
+        assert reader.message_count("/robot_0/wrench_bank") > 1000
+    assert sum(_rosbags_decode(bag).values()) == kept
+
+
+def _start(out: Path) -> subprocess.Popen:
+    """A run in its own session, as a shell starts a foreground job (Ctrl-C reaches its group only)."""
+    return subprocess.Popen(_cli("run", str(CI), "--case", "full", "--out", str(out)), stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True, start_new_session=True)
+
+
+def _wait_for_progress(proc: subprocess.Popen, min_fraction: int = 10) -> list[str]:
+    """Read the progress lines (one per 10 % when not on a terminal) until ``min_fraction`` % of
+    the trial is done; returns the lines read."""
+    lines = []
+    deadline = time.monotonic() + RUN_TIMEOUT_S
+    while time.monotonic() < deadline:
+        line = proc.stderr.readline()
+        if not line:
+            break
+        lines.append(line)
+        if "s sim (" in line and int(line.split("s sim (")[1].split("%")[0]) >= min_fraction:
+            return lines
+    raise AssertionError("the run never reported progress:\n" + "".join(lines))
+
+
+def _marker(out: Path) -> str:
+    return json.loads((out / "run.json").read_text())["marker"]
+
+
+def test_ctrl_c_mid_run_stops_everything_and_closes_the_bag(tmp_path):
+    out = tmp_path / "interrupted"
+    proc = _start(out)
+    marker = ""
+    try:
+        _wait_for_progress(proc, 20)
+        marker = _marker(out)
+        assert len(pids_with_marker(marker)) == 5                        # bridge, 3 robots, recorder
+        os.killpg(proc.pid, signal.SIGINT)                               # what the terminal does on Ctrl-C
+        _, err = proc.communicate(timeout=120)
+        assert proc.returncode == 130, err[-3000:]
+        assert "interrupted by SIGINT" in err
+        assert pids_with_marker(marker) == []
+        info = json.loads((out / "run.json").read_text())
+        assert not info["ok"] and 0.3 < info["sim_time_s"] < 3.0
+        with BagReader(out / "bag") as reader:                          # closed by the recorder, stopped last
+            assert reader.message_count("/robot_0/wrench_bank") > 300
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+        for pid in pids_with_marker(marker) if marker else []:
+            os.kill(pid, signal.SIGKILL)
+
+
+def test_a_killed_child_fails_the_run_with_its_name(tmp_path):
+    out = tmp_path / "killed"
+    proc = _start(out)
+    marker = ""
+    try:
+        _wait_for_progress(proc, 20)
+        marker = _marker(out)
+        victims = [pid for pid in pids_with_marker(marker)
+                   if b"__node:=robot_1" in Path(f"/proc/{pid}/cmdline").read_bytes()]
+        assert len(victims) == 1
+        os.kill(victims[0], signal.SIGKILL)
+        _, err = proc.communicate(timeout=120)
+        assert proc.returncode == 1
+        assert "robot_1 exited (killed by SIGKILL)" in err and "last log lines" in err
+        assert pids_with_marker(marker) == []
+        info = json.loads((out / "run.json").read_text())
+        assert not info["ok"] and "robot_1" in info["error"]
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+        for pid in pids_with_marker(marker) if marker else []:
+            os.kill(pid, signal.SIGKILL)
