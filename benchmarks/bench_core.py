@@ -140,8 +140,7 @@ def isolated_stages(cell: Cell, reps: int) -> dict[str, float]:
     """Each stage alone, on the inputs of the controller's current state (public API calls that
     ``CooperativeController.tick`` makes; stateful stages keep stepping with increasing stamps)."""
     from coop_admittance.closed_chain import ClosedChain
-    from coop_admittance.euler import rotation
-    from coop_estimator.grasp import Grasp, ObjectGrasp
+    from coop_estimator.grasp import Grasp
     from coop_estimator.spatial import rpy_to_matrix
 
     c, cfg = cell.controller, cell.config
@@ -170,8 +169,14 @@ def isolated_stages(cell: Cell, reps: int) -> dict[str, float]:
 
     out["grasp"] = _loop(grasp_split, reps)
     h_o, h_int = grasp_split()
-    split = ObjectGrasp(p_obj_ee, 0)
-    out["alt_grasp_object_axes"] = _loop(lambda: split.split(rotation(x_od[3:]), h_e), reps)
+    try:  # the faster split (an alternative until the controller uses it; absent in older trees)
+        from coop_admittance.euler import rotation
+        from coop_estimator.grasp import ObjectGrasp
+    except ImportError:
+        pass
+    else:
+        split = ObjectGrasp(p_obj_ee, 0)
+        out["alt_grasp_object_axes"] = _loop(lambda: split.split(rotation(x_od[3:]), h_e), reps)
     out["external"] = _loop(lambda: c.external.step(x_od, xd_od, xdd_od, h_o, DT), reps)
     x_or, xd_or, xdd_or = c.external.step(x_od, xd_od, xdd_od, h_o, DT)
     chain = ClosedChain(cfg.T_obj_ee[0])
