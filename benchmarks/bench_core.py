@@ -21,9 +21,6 @@ sizes change with N. Writes <out>/core.json:
                         are shared by the stages); that effect and the controller's glue are the
                         difference between per_cycle_us and the sum of stage_us.
     receive_bank_us     {N: median cost of merging one neighbour bank (the node's callback)}
-    alternative_stage_us {N: {stage: median [us]}}: faster forms of a stage the controller does not
-                        use (yet): grasp_object_axes = ObjectGrasp.split (eq 16-17 precomputed in
-                        object axes; equal to the Grasp split to round-off, not bit for bit)
     growth              per_cycle_us[16] / per_cycle_us[2] and the ratio of the team sizes
     machine             load average before/after, CPU count, versions
 
@@ -162,21 +159,17 @@ def isolated_stages(cell: Cell, reps: int) -> dict[str, float]:
     out["trajectory"] = _loop(lambda: cfg.trajectory(t_traj), reps)
     x_od, xd_od, xdd_od = cfg.trajectory(t_traj)
     p_obj_ee = np.array([T[:3, 3] for T in cfg.T_obj_ee])
+    split = getattr(c, "grasp", None)  # the controller's ObjectGrasp (eq 16-17 in object axes), if any
 
     def grasp_split() -> tuple[np.ndarray, np.ndarray]:
-        grasp = Grasp(p_obj_ee @ rpy_to_matrix(x_od[3:]).T)
+        R = rpy_to_matrix(x_od[3:])
+        if split is not None:
+            return split.split(R, h_e)
+        grasp = Grasp(p_obj_ee @ R.T)  # older controllers: the world grasp matrix every cycle
         return grasp.object_wrench(h_e), grasp.own_internal(h_e, 0)
 
     out["grasp"] = _loop(grasp_split, reps)
     h_o, h_int = grasp_split()
-    try:  # the faster split (an alternative until the controller uses it; absent in older trees)
-        from coop_admittance.euler import rotation
-        from coop_estimator.grasp import ObjectGrasp
-    except ImportError:
-        pass
-    else:
-        split = ObjectGrasp(p_obj_ee, 0)
-        out["alt_grasp_object_axes"] = _loop(lambda: split.split(rotation(x_od[3:]), h_e), reps)
     out["external"] = _loop(lambda: c.external.step(x_od, xd_od, xdd_od, h_o, DT), reps)
     x_or, xd_or, xdd_or = c.external.step(x_od, xd_od, xdd_od, h_o, DT)
     chain = ClosedChain(cfg.T_obj_ee[0])
@@ -246,11 +239,10 @@ def main() -> int:
     per_cycle_cpu = {str(n): round(_median_us(s), 2) for n, s in cpu.items()}
     p90 = {str(n): round(float(np.percentile(s, 90)) * 1e6, 2) for n, s in samples.items()}
     in_tick = {str(n): in_tick_stages(cell, args.ticks) for n, cell in cells.items()}
-    stages, receive, alternatives = {}, {}, {}  # last: the isolated calls leave the controllers' clocks ahead
+    stages, receive = {}, {}  # last: the isolated calls leave the controllers' clocks ahead
     for n, cell in cells.items():
         st = isolated_stages(cell, args.stage_reps)
         receive[str(n)] = round(st.pop("consensus_receive"), 2)
-        alternatives[str(n)] = {k[4:]: round(st.pop(k), 2) for k in list(st) if k.startswith("alt_")}
         st = {k: round(v, 2) for k, v in st.items()}
         st["sum"] = round(sum(st.values()), 2)
         stages[str(n)] = st
@@ -264,7 +256,6 @@ def main() -> int:
         "stage_us": stages,
         "stage_in_tick_us": in_tick,
         "receive_bank_us": receive,
-        "alternative_stage_us": alternatives,
         "growth": {"per_cycle_ratio": round(per_cycle[str(hi)] / per_cycle[str(lo)], 3),
                    "team_size_ratio": hi / lo},
         "protocol": {"ticks_per_repeat": args.ticks, "repeats": args.repeats, "stage_reps": args.stage_reps,
