@@ -211,6 +211,10 @@ class _TimedExecutor:
         self._stats.pending["housekeeping"] += time.perf_counter() - t0
 
 
+#: lockstep: longest wall-clock wait at start for the bank topics to match in both directions [s]
+START_MATCH_TIMEOUT_S = 30.0
+
+
 class RobotNode(Node):
     """ROS shell of one robot's controller (module docstring)."""
 
@@ -250,9 +254,12 @@ class RobotNode(Node):
             hot.append(self.create_subscription(WrenchStamped, topics.wrist_wrench(k), self._on_wrist, STREAM_QOS))
         mf = load_message_filters(options.sync_implementation)
         self._sources = {j: mf.SimpleFilter() for j in self.in_neighbours}
-        for j in self.in_neighbours:
-            hot.append(self.create_subscription(WrenchBank, topics.wrench_bank(j),
-                                                lambda data, j=j: self._on_bank(j, data), STREAM_QOS, raw=True))
+        self._bank_subs = [self.create_subscription(WrenchBank, topics.wrench_bank(j),
+                                                    lambda data, j=j: self._on_bank(j, data), STREAM_QOS, raw=True)
+                           for j in self.in_neighbours]
+        hot += self._bank_subs
+        self._out_degree = len(config.graph.out_neighbours(k))
+        self._matched = False
         inputs = [self._sources[j] for j in self.in_neighbours]
         if options.sync_policy == "exact":
             self.sync = mf.TimeSynchronizer(inputs, options.sync_queue_size)
@@ -401,6 +408,16 @@ class RobotNode(Node):
         if self._pending is None:
             return False
         prev = self._prev_tick_ns
+        if self._lockstep and prev is None and not self._matched:
+            # Lockstep start: a bank published before the out-neighbour's subscription matched would
+            # be lost for good (reliable delivery starts at matching), and the neighbour would then
+            # wait for it. So the first tick waits until this robot's bank is matched in both
+            # directions: every out-neighbour subscribes to it, every in-neighbour's bank is heard.
+            self._matched = (self.bank_pub.get_subscription_count() >= self._out_degree
+                             and all(sub.get_publisher_count() >= 1 for sub in self._bank_subs))
+            if not self._matched and time.monotonic() - self._pending_since < START_MATCH_TIMEOUT_S:
+                return False
+            self._matched = True
         if not self._lockstep or prev is None:
             return True
         if self._gate_lost and self._newest_set_ns >= prev:
@@ -589,6 +606,8 @@ class RobotNode(Node):
         while not stop[0] and self.context.ok():
             if self._pending is None:
                 timeout = _IDLE_WAIT_S
+            elif self._lockstep and not self._matched:  # start: waiting for the bank topics to match
+                timeout = 0.001
             elif self._lockstep:  # waiting for the previous banks: wake up by the wait deadline at the latest
                 timeout = min(_IDLE_WAIT_S, max(0.0, self._pending_since + self._wait_s - time.monotonic()))
             else:

@@ -100,6 +100,9 @@ def test_lockstep_runs_are_bitwise_deterministic(ros_domain, tmp_path: Path) -> 
             t.close()
         streams.append(result["banks"])
     assert all(len(s) == 150 for s in streams[0])
+    for k in range(len(streams[0])):
+        for a, b in zip(streams[0][k], streams[1][k]):
+            assert a == b, f"robot {k}: first difference at stamp {a[0]} ns: {a} != {b}"
     assert streams[0] == streams[1]
 
 

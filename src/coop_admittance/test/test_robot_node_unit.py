@@ -18,6 +18,7 @@ from rclpy.parameter import Parameter
 from rclpy.serialization import deserialize_message, serialize_message
 
 from coop_admittance.controller import State, TickResult
+from coop_admittance import robot_node
 from coop_admittance.robot_node import INVALID_REASONS, NODE_STAGES, RobotNode
 from helpers.robot_team import PANDA_READY, board_team, team
 
@@ -27,9 +28,13 @@ DT_NS = 1_000_000
 class _Recorder:
     """Stands in for a publisher: keeps what would have been published."""
 
-    def __init__(self, msg_type: type | None = None) -> None:
+    def __init__(self, msg_type: type | None = None, subscribers: int = 1) -> None:
         self.messages: list = []
         self._type = msg_type
+        self.subscribers = subscribers
+
+    def get_subscription_count(self) -> int:
+        return self.subscribers
 
     def publish(self, msg: object) -> None:
         if isinstance(msg, bytes):  # the 1 kHz streams go out serialized
@@ -51,6 +56,7 @@ def make_node(context, params: dict) -> RobotNode:
     overrides = [Parameter(name, value=value) for name, value in params.items()]
     node = RobotNode(context=context, parameter_overrides=overrides)
     node.cmd_pub, node.bank_pub, node.status_pub = _Recorder(JointCommand), _Recorder(WrenchBank), _Recorder()
+    node._matched = True  # no DDS peers here; the start-up matching gate has its own tests
     return node
 
 
@@ -155,7 +161,7 @@ def test_lockstep_waits_for_the_previous_banks_merges_exactly_them_and_stops_wai
     node = make_node(context, {**board_team()[1], "control.lockstep_wait_s": 0.05})
     try:
         node._on_arm_state(arm(1, 0))
-        assert node.ready_to_tick()                     # the first tick waits for nothing
+        assert node.ready_to_tick()                     # the first tick waits for no bank
         node.tick()
         node._on_arm_state(arm(1, 1))
         assert not node.ready_to_tick()                 # needs robot 0's bank of t = 0
@@ -183,6 +189,43 @@ def test_lockstep_waits_for_the_previous_banks_merges_exactly_them_and_stops_wai
         node.tick()
         node._on_arm_state(arm(1, 6))
         assert not node.ready_to_tick()                 # caught up: lockstep waits again
+    finally:
+        node.destroy_node()
+
+
+def test_lockstep_start_waits_until_the_bank_topics_match_both_ways(context, monkeypatch) -> None:
+    """A bank published before the out-neighbour subscribed would be lost for good: the first tick
+    waits until this robot's bank has its out-neighbour as subscriber and every in-neighbour's
+    bank topic has a publisher (or START_MATCH_TIMEOUT_S passes)."""
+    node = make_node(context, board_team()[1])
+    node._matched = False
+    try:
+        node.bank_pub.subscribers = 0
+        monkeypatch.setattr(type(node._bank_subs[0]), "get_publisher_count", lambda self: 0)
+        node._on_arm_state(arm(1, 0))
+        assert not node.ready_to_tick()                 # nobody listens to robot 1's bank yet
+        node.bank_pub.subscribers = 1
+        assert not node.ready_to_tick()                 # robot 0's bank publisher not seen yet
+        monkeypatch.setattr(type(node._bank_subs[0]), "get_publisher_count", lambda self: 1)
+        assert node.ready_to_tick()
+        node.tick()
+        node.bank_pub.subscribers = 0                   # only the start is gated
+        node._on_arm_state(arm(1, 1))
+        node._on_bank(0, bank(0, 0))
+        assert node.ready_to_tick()
+    finally:
+        node.destroy_node()
+
+
+def test_lockstep_start_gate_gives_up_after_its_timeout(context, monkeypatch) -> None:
+    node = make_node(context, board_team()[1])
+    node._matched = False
+    try:
+        node.bank_pub.subscribers = 0
+        node._on_arm_state(arm(1, 0))
+        assert not node.ready_to_tick()
+        node._pending_since -= robot_node.START_MATCH_TIMEOUT_S + 0.1
+        assert node.ready_to_tick()
     finally:
         node.destroy_node()
 
