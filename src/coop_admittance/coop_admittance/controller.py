@@ -50,7 +50,7 @@ from coop_admittance.admittance import (ExternalAdmittance, ExternalAdmittanceCo
                                         InternalAdmittanceConfig)
 from coop_admittance.clik import Clik, ClikConfig
 from coop_admittance.closed_chain import ClosedChain
-from coop_admittance.euler import Motion
+from coop_admittance.euler import Motion, rotation
 from coop_admittance.frames import BaseFrame
 from coop_admittance.object_model import ObjectModel
 from coop_estimator.consensus import ConsensusBank
@@ -60,7 +60,7 @@ from coop_estimator.graph import CommunicationGraph
 from coop_estimator.grasp import ObjectGrasp
 from coop_estimator.momentum_observer import MomentumObserver, MomentumObserverConfig
 from coop_estimator.robot_model import PANDA_DEFAULT_FINGER_OPENING, PANDA_URDF, ROBOTS_DIR, UR10_URDF, RobotModel, RobotTerms
-from coop_estimator.spatial import pose_vector, rpy_to_matrix
+from coop_estimator.spatial import pose_vector
 from coop_estimator.validation import as_int_in_range, as_positive, as_transform, as_vector
 
 HARDWARE = ("panda_fci", "estun_ethercat")
@@ -388,9 +388,8 @@ class CooperativeController:
             self._restart_filters(x_od, xd_od, xdd_od)  # the filters follow the desired motion
         elif not self._filters_live:
             self._resume_filters(x_od, xd_od, xdd_od)
-        ext = self.external.state
-        x_o = ext.x if ext.initialized else x_od
-        h_o, h_int = self.grasp.split(rpy_to_matrix(x_o[3:]), h_e)                 # eq 16, 17
+        x_o = self.external.reference_pose if self.external.initialized else x_od
+        h_o, h_int = self.grasp.split(rotation(x_o[3:]), h_e)                      # eq 16, 17
         t6 = pc()
         st[5] = t6 - t5
         if warm:
@@ -451,7 +450,7 @@ class CooperativeController:
     def _own_wrench(self, terms: RobotTerms, sample: ArmSample) -> np.ndarray:
         """h_i (6,) [N, N m], wrench of the own end effector on the object, world, about p_i."""
         if self.observer is not None:
-            return np.array(self.observer.update_from_terms(terms, sample.tau, sample.t).h_world)
+            return self.observer.update_from_terms(terms, sample.tau, sample.t).h_world  # new, read-only
         if sample.wrist is None:  # no new reading: hold the last one (HOLD if silent too long)
             self.counters["wrist_missing"] += 1
             return self._h_wrist
@@ -489,8 +488,8 @@ class CooperativeController:
             age = math.inf if self._last_wrist_t is None else t - self._last_wrist_t
             state, reason = State.HOLD, f"no wrist F/T reading for {age * 1e3:.1f} ms"
         else:
-            staleness = self.bank.staleness(t)
-            if staleness.stale:
+            if self.bank.stale_neighbours(t):
+                staleness = self.bank.staleness(t)
                 ages = ", ".join(f"robot {j}: {staleness.ages[j] * 1e3:.1f} ms" for j in staleness.stale)
                 state, reason = State.HOLD, f"stale in-neighbours ({ages} > {cfg.stale_timeout_s * 1e3:.0f} ms)"
                 if previous is not State.HOLD or not self.reason.startswith("stale"):
@@ -540,7 +539,7 @@ class CooperativeController:
         between two commands over that cycle and a set-point advances by ``q_dot * config.dt``,
         whatever the time since the previous tick."""
         dt = self.config.dt
-        if not math.isfinite(float(np.sum(q_dot))):  # defence in depth: CLIK never returns NaN
+        if not math.isfinite(float(q_dot.sum())):  # defence in depth: CLIK never returns NaN
             q_dot = np.zeros(self.model.n)
         if self.config.hardware == "panda_fci":
             return np.array(q_dot, dtype=float)
