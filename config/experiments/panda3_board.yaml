@@ -2,10 +2,65 @@
 # (0.8 kg) along an arc of radius 0.3 m and angle pi/8 while rotating it pi/8 about z (20 s = 2 s
 # still + 15 s motion + 3 s still); the board's leading edge meets a fixed vertical cylinder at
 # about t = 11 s. The four case studies (positional, external, internal, full) differ only in the
-# two filter switches. Gains are the paper's (section VI). Schema: src/coop_bringup/coop_bringup/scenario.py;
-# scene fields: docs/bridge.md; robot parameters: `ros2 run coop_admittance robot_node --help`.
+# two filter switches. Admittance gains are the paper's (section VI). Schema:
+# src/coop_bringup/coop_bringup/scenario.py; scene fields: docs/bridge.md; robot parameters:
+# `ros2 run coop_admittance robot_node --help`.
 #
-# Run: coop-experiment run config/experiments/panda3_board.yaml --case full --out out/demo
+# Run:     coop-experiment run config/experiments/panda3_board.yaml --case full --out out/demo
+# Compare: coop-experiment compare config/experiments/panda3_board.yaml --out out/compare
+#
+# Tuning (issue 6). Every departure from config/scenes/panda3_board.yaml and from the defaults is
+# listed here with the reason; the numbers come from the in-process lockstep twin
+# (coop_bringup.inprocess, bitwise equal to a lockstep run with processes) and were re-measured
+# with `coop-experiment compare`.
+#
+# 1. grasp_weld.solref [0.05, 1.0] (scene default 0.02): with the stiff default weld the internal
+#    admittance (M_i = 15 kg against a stiff grasp, plus the observer's and CLIK's lags) is unstable:
+#    internal force 170-570 N within 5 s of the internal case. 0.05 keeps it stable (1.0 N).
+#    A softer grasp also stands in for the fingertips and the flexible board of the paper.
+# 2. robots[1].base x = 1.15 m (scene: 1.3 m). Along the arc robot 1 extends: at 1.3 m its joint 2
+#    crosses 0 (q2 from -0.40 to +0.17), where joints 1 and 3 are coaxial and their counter-rotation
+#    has ~0.04 kg m^2 of inertia. The bridge integrates the joint loop's damping explicitly
+#    (D = 80 N m s/rad on joints 1-4), which is stable only while every eigenvalue of
+#    dt M(q)^-1 D is < 2: 1.28 at the start, 2.1 at t = 8 s (q2 = -0.26), 4.3 at q2 = 0. The run
+#    then oscillates at 500 Hz from t = 8 s (+-20 N in the internal forces, arms faulting later).
+#    At 1.15 m robot 1's q2 stays in [-0.95, -0.33] on the path (largest eigenvalue 1.51; joint
+#    limit margin >= 0.28 rad, >= 0.17 rad with the grasp displaced +-5 cm). Lowering D instead
+#    (D_1 = D_3 = 25, 30 or 40) destabilizes the internal admittance loop (tested), so the layout
+#    moved. (Reported to the bridge: the joint-loop damping should be integrated implicitly.)
+# 3. obstacle at (0.74, 0.623, 0.35) (scene: (0.603, 0.588, 0.35)), still touched at t = 11.0 s
+#    (geometry of the desired path: first contact 11.008 s; ground truth, positional case,
+#    lockstep: see the comparison). The old place hit the middle of the leading short edge
+#    head-on and stayed 5.4 cm inside the board's final pose. With a weld that cannot slip (the
+#    paper's board slipped between the fingertips) positional control then winds up (the FCI
+#    integrates the commanded velocity while the board is blocked): 250-430 N and joint-limit
+#    reflexes of all arms 2-6 s after contact, in the positional and the internal case. Here the
+#    cylinder meets the leading corner, the board slides along the curved surface (as in the
+#    paper: "a small residual sliding along the curved contact surface") and leaves it at ~12.8 s
+#    (largest overlap of the desired board with the cylinder 6.5 mm).
+# 4. obstacle contact solref [0.1, 1.0], solimp [0.0, 0.95, 0.01, 0.5, 2] (scene: [0.01, 1.0],
+#    MuJoCo's default solimp): a compliant curved surface. The stiff contact starts with a force
+#    step (the impedance jumps to 0.9 at zero penetration), which the momentum observers pass on
+#    at up to 50 x the step per second; the consensus needs 1-2 ms per hop to relay it, so the
+#    estimation error reached 8-25 % at the impact. With the impedance rising from 0 over 10 mm
+#    of penetration and a 0.1 s time constant the contact force builds up over tens of ms.
+# 5. team.consensus_step = 1.0, i.e. k0 = 1000 1/s on this ring with 1 ms cycles (was k0 = 500):
+#    k0 * dt * in-degree = 1, the largest value of the convex consensus step (eq 11 in Euler form);
+#    each hop then relays its in-neighbour's estimate of the previous instant (1 ms per hop instead
+#    of ~2 ms), which halves the lag of the 2-hop estimates, the worst pair. Measured (in-process,
+#    internal / full case, t >= 1 s): 6.4 % / 6.4 % at k0 = 500, 3.4 % / 2.1 % at k0 = 1000
+#    (observer gain 35 with k0 = 500: 5.2 %; 25: the start-up lasts beyond 1 s). Written as the
+#    step so that another graph (in-degree 2) gets the k0 that is still convex (500 1/s).
+# 6. metrics.t_start_s = 1.0: the estimation and measurement errors are evaluated from 1 s on.
+#    Before that the controllers start up: the observers converge (K_O = 50 1/s), the filters go
+#    live at control.warmup_s = 0.25 s and the internal one relieves within ~0.2 s the ~14 N squeeze
+#    that the calibration errors built meanwhile (robot 2's wrench falls to ~1.6 N while changing
+#    at ~200 N/s: 28 % normalized error). Seed 001's record starts with the team already holding
+#    the board in steady state. The start-up maximum is reported beside the target value
+#    (estimation.startup_max_normalized_error in metrics.json).
+# Unchanged: the paper's gains, the dead-zones (external [1 N, 0.2 N m], internal [0.5 N, 0.05 N m];
+# a wider internal dead-zone, 1.5 N, did not lower the impact error and doubled the residual
+# internal force), the observer gain (25 1/s did not help either), the calibration errors.
 experiment: {name: panda3_board, description: 'seed 001: 3 Pandas, board, arc + rotation, cylinder contact', duration_s: 20.0,
   mode: lockstep, case: full}
 scene:
@@ -23,7 +78,7 @@ scene:
       rpy: [0.0, 0.0, 1.5707963267948966]
     friction: [0.4, 0.005, 0.0001]
   grasp_weld:
-    solref: [0.05, 1.0]
+    solref: [0.05, 1.0]                       # 1.
     solimp: [0.9, 0.95, 0.001, 0.5, 2.0]
   obstacles:
   - name: curved_surface
@@ -31,9 +86,12 @@ scene:
     radius: 0.05
     length: 0.7
     pose:
-      xyz: [0.603, 0.588, 0.35]
+      xyz: [0.74, 0.623, 0.35]                # 3.
       rpy: [0.0, 0.0, 0.0]
     friction: [0.4, 0.005, 0.0001]
+    contact:                                  # 4.
+      solref: [0.1, 1.0]
+      solimp: [0.0, 0.95, 0.01, 0.5, 2.0]
   robots:
   - id: 0
     model: panda
@@ -46,9 +104,9 @@ scene:
     model: panda
     profile: panda_fci
     base:
-      xyz: [1.3, 0.3, 0.0]
+      xyz: [1.15, 0.3, 0.0]                   # 2.
       rpy: [0.0, 0.0, 3.141592653589793]
-    calibration_error:
+    calibration_error:                        # a few mm and tenths of a degree (internal wrenches arise)
       xyz: [0.003, -0.002, 0.001]
       rpy: [0.002, -0.003, 0.004]
     grasp:
@@ -69,8 +127,8 @@ scene:
       rpy: [3.141592653589793, 0.0, 3.141592653589793]
     joint_noise: {position: 0.0, velocity: 0.0, torque: 0.02}
 team:
-  graph: {topology: directed_ring}
-  k0: 500.0
+  graph: {topology: directed_ring}            # seed 001, Fig. 2: a 3-node cycle
+  consensus_step: 1.0                         # 5. k0 = 1.0 / (1 ms * in-degree 1) = 1000 1/s
   stale_timeout_s: 0.05
   sync: {policy: exact, queue_size: 10, implementation: auto}
 controller:
@@ -101,5 +159,9 @@ cases:
   external: {external.enabled: true, internal.enabled: false}
   internal: {external.enabled: false, internal.enabled: true}
   full: {external.enabled: true, internal.enabled: true}
-recording: {ground_truth_divisor: 1, status_divisor: 10}
-metrics: {wrench_floor_N: 1.0}
+# every control-path topic at full rate (1 kHz; offline replay needs every tick's inputs); the
+# ControllerStatus every 10th tick (100 Hz: it pins the merged banks for the replay's check);
+# 2 s between the bridge matching the controllers and its first step, for the recorder to
+# subscribe to the bridge's topics (the orchestrator checks it before the first tick)
+recording: {ground_truth_divisor: 1, status_divisor: 10, start_settle_s: 2.0, chunk_interval_s: 0.5}
+metrics: {wrench_floor_N: 1.0, t_start_s: 1.0}   # 6.

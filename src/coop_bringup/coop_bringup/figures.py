@@ -66,9 +66,18 @@ def estimation_figure(data: RunData, d: Derived, path: Path) -> Path:
             s = d.consensus[(i, k)]
             ax.plot(s.t, 100 * s.e, linewidth=0.9, label=f"estimate of robot {k}'s wrench")
         ax.axhline(5.0, color="tab:red", linestyle="--", linewidth=0.9, label="5 % (seed 001)")
+        if data.t_start > data.warmup_s:
+            ax.axvspan(data.warmup_s, data.t_start, color="0.85", alpha=0.6, label="start-up (reported apart)")
         _mark_contact(ax, d.t_contact, label=row == 0)
         ax.set_title(f"agent {i}", fontsize=9, loc="left")
-        ax.set_ylim(bottom=0.0)
+        in_window = [np.nanmax(np.where(s.t >= data.t_start, s.e, np.nan), initial=0.0)
+                     for (a, _), s in d.consensus.items() if a == i]
+        top = max(6.0, 120.0 * max(in_window, default=0.0))
+        peak = max((np.nanmax(s.e, initial=0.0) for (a, _), s in d.consensus.items() if a == i), default=0.0)
+        ax.set_ylim(0.0, top)
+        if 100.0 * peak > top:
+            ax.text(0.99, 0.95, f"start-up peak {100 * peak:.0f} % (off scale)", transform=ax.transAxes,
+                    ha="right", va="top", fontsize=7, color="0.3")
         _finish(ax, "|^i h_k - h_k| / |h_k| [%]", xlabel=row == data.n - 1)
         ax.legend(fontsize=7, loc="upper left")
     fig.suptitle("Wrench estimation errors (Fig. 3)\n" + _title(data), fontsize=10)

@@ -15,6 +15,11 @@ Definitions (``DEFINITIONS`` is written into ``metrics.json`` next to ``UNITS``)
 * ``estimation.max_normalized_error`` (Fig. 3): ``max_{i, k != i, t} |^i h_k(t) - h_k(t)| / |h_k(t)|``
   where ``^i h_k`` is entry k of robot i's published bank and ``h_k`` is entry k of robot k's own
   bank (its measured wrench), over the samples with ``t >= t_start`` and ``|h_k(t)| > floor``.
+  ``t_start`` (``metrics.t_start_s`` of the scenario) leaves out the controllers' start-up
+  (observers converging, the filters going live after ``control.warmup_s`` and relieving the
+  squeeze that the calibration error builds meanwhile): seed 001's record starts with the team
+  already holding the board in steady state. The start-up's own maximum, from the end of the
+  warm-up to ``t_start``, is reported beside it (``estimation.startup_max_normalized_error``).
 * ``measurement.max_normalized_error``: ``max_{k, t} |h_k(t) - h_k^true(t - dt)| / |h_k^true(t - dt)|``
   with the ground-truth grasp wrench of the previous physics step (the arm sample stamped t carries
   the joint torques of the step before it, so that is the wrench the observer can know), same
@@ -59,6 +64,7 @@ REDUCTION = 0.5
 
 UNITS: dict[str, str] = {
     "estimation.max_normalized_error": "1", "measurement.max_normalized_error": "1",
+    "estimation.startup_max_normalized_error": "1",
     "control.effective_rate_hz": "Hz (wall)", "control.effective_rate_sim_hz": "Hz (sim)",
     "control.missed_cycles": "cycles", "contact.time_s": "s",
     "wrench.external.peak_force_after_contact": "N", "wrench.external.rms_force": "N",
@@ -74,6 +80,8 @@ DEFINITIONS: dict[str, str] = {
     "estimation.max_normalized_error": "max over agents i, teammates k != i and time t >= t_start of "
         "|^i h_k(t) - h_k(t)| / |h_k(t)|, ^i h_k = entry k of robot i's bank, h_k = entry k of robot k's own bank "
         "at the same header stamp, samples with |h_k| > wrench_floor_N",
+    "estimation.startup_max_normalized_error": "the same maximum over the start-up, from the end of "
+        "control.warmup_s (filters live) to t_start",
     "measurement.max_normalized_error": "max over robots k and t >= t_start of |h_k(t) - h_true_k(t - dt)| / "
         "|h_true_k(t - dt)|, h_true = ground-truth grasp wrench of the previous physics step, |h_true| > floor",
     "control.effective_rate_hz": "per robot, median of 1 / loop_period over its ControllerStatus (wall clock)",
@@ -139,6 +147,11 @@ class ErrorSeries:
         """Largest finite value (NaN if there is none)."""
         finite = self.e[np.isfinite(self.e)]
         return float(finite.max()) if finite.size else math.nan
+
+    def window(self, t0: float, t1: float) -> "ErrorSeries":
+        """The samples with t0 <= t < t1 [s]."""
+        keep = (self.t >= t0) & (self.t < t1)
+        return ErrorSeries(self.t[keep], self.e[keep])
 
     @property
     def argmax_t(self) -> float:
@@ -288,7 +301,7 @@ class RunData:
 
     Attributes:
         root: run directory; info: run.json; ids: robot ids; dt_ns: physics step [ns];
-        floor [N], t_start [s]: metric options; duration_s [s].
+        floor [N], t_start [s]: metric options; warmup_s [s]: the controllers' warm-up; duration_s [s].
         bank_t[k] (M,) [ns], bank[k] (M, N, 6), bank_seq[k] (M,): robot k's banks.
         gt_t (T,) [ns]; gt_pose (T, 7) [p; q xyzw]; gt_h (T, N, 6); gt_p_ee (T, N, 3); gt_env (T, 6);
         gt_contact (T,) bool; x_od (T, 6) desired object pose at gt_t.
@@ -302,6 +315,7 @@ class RunData:
     dt_ns: int
     floor: float
     t_start: float
+    warmup_s: float
     duration_s: float
     bank_t: dict[int, np.ndarray]
     bank: dict[int, np.ndarray]
@@ -374,7 +388,7 @@ def load_run(path: str | Path) -> RunData:
     return RunData(
         root=files.root, info=info, ids=ids, dt_ns=int(round(float(info.get("timestep_s", 0.001)) * 1e9)),
         floor=float(info["metrics"]["wrench_floor_N"]), t_start=float(info["metrics"]["t_start_s"]),
-        duration_s=float(info["duration_s"]), bank_t=bank_t, bank=bank, bank_seq=bank_seq, gt_t=gt_t,
+        warmup_s=float(config.warmup_s), duration_s=float(info["duration_s"]), bank_t=bank_t, bank=bank, bank_seq=bank_seq, gt_t=gt_t,
         gt_pose=np.asarray(gt["object_pose"], dtype=float)[order].reshape(T, 7),
         gt_h=np.asarray(gt["grasp_wrenches"], dtype=float)[order].reshape(T, n, 6),
         gt_p_ee=np.asarray(gt["ee_positions"], dtype=float)[order].reshape(T, n, 3),
@@ -388,7 +402,8 @@ class Derived:
     """Time series computed from :class:`RunData` once (for the metrics and the figures).
 
     Attributes:
-        consensus: {(i, k): ErrorSeries}; measurement: {k: ErrorSeries};
+        consensus: {(i, k): ErrorSeries} from the end of the warm-up on (start-up included);
+        measurement: {k: ErrorSeries} from t_start on;
         h_int (T, N, 6): true internal wrenches; pos_err (T, 3) [m] p_od - p_o; ori_err (T, 3) [rad]
         wrapped Euler differences phi_od - phi_o; ori_angle (T,) [rad]; t_contact [s] or None.
     """
@@ -406,7 +421,7 @@ def derive(data: RunData) -> Derived:
     p_o, q_o = data.gt_pose[:, :3], data.gt_pose[:, 3:]
     phi_o = rpy_from_quaternions(q_o) if len(q_o) else np.zeros((0, 3))
     return Derived(
-        consensus=consensus_errors(data.bank_t, data.bank, data.floor, data.t_start),
+        consensus=consensus_errors(data.bank_t, data.bank, data.floor, min(data.warmup_s, data.t_start)),
         measurement=measurement_errors(data.bank_t, data.bank, data.gt_t, data.gt_h, data.dt_ns, data.floor,
                                        data.t_start),
         h_int=internal_wrenches(p_o, data.gt_p_ee, data.gt_h),
@@ -445,9 +460,12 @@ def compute(data: RunData, derived: Derived | None = None) -> dict[str, Any]:
     """The metrics of one run (module docstring); a JSON-ready nested dict."""
     d = derived or derive(data)
     t = data.t
-    worst = max(d.consensus.items(), key=lambda kv: -math.inf if math.isnan(kv[1].max) else kv[1].max)
+    window_cons = {pair: s.window(data.t_start, math.inf) for pair, s in d.consensus.items()}
+    startup = [s.window(-math.inf, data.t_start).max for s in d.consensus.values()]
+    startup_max = max((x for x in startup if not math.isnan(x)), default=math.nan)
+    worst = max(window_cons.items(), key=lambda kv: -math.inf if math.isnan(kv[1].max) else kv[1].max)
     est_max = worst[1].max
-    per_agent = {f"robot_{i}": _finite(max((s.max for (a, _), s in d.consensus.items() if a == i
+    per_agent = {f"robot_{i}": _finite(max((s.max for (a, _), s in window_cons.items() if a == i
                                            and not math.isnan(s.max)), default=math.nan)) for i in data.ids}
     meas = {f"robot_{k}": _finite(s.max) for k, s in d.measurement.items()}
     meas_max = max((s.max for s in d.measurement.values() if not math.isnan(s.max)), default=math.nan)
@@ -478,7 +496,8 @@ def compute(data: RunData, derived: Derived | None = None) -> dict[str, Any]:
         "case": data.case, "mode": data.info.get("mode"), "duration_s": data.duration_s,
         "estimation": {"max_normalized_error": _finite(est_max), "per_agent": per_agent,
                        "worst": {"agent": worst[0][0], "teammate": worst[0][1], "time_s": _finite(worst[1].argmax_t)},
-                       "floor_N": data.floor, "t_start_s": data.t_start},
+                       "startup_max_normalized_error": _finite(startup_max),
+                       "floor_N": data.floor, "t_start_s": data.t_start, "warmup_s": data.warmup_s},
         "measurement": {"max_normalized_error": _finite(meas_max), "per_robot": meas},
         "control": {"effective_rate_hz": rates, "effective_rate_sim_hz": sim_rates,
                     "missed_cycles": int(sum(v["controller"] + v["bridge"] for v in missed.values())),

@@ -67,6 +67,13 @@ def write_case_report(run_dir: Path, values: Mapping[str, Any], figures: Sequenc
         lines.append(f"- warning: {w}")
     lines += ["", "## Key numbers", "", "| metric | value |", "|---|---|"]
     lines += [f"| `{k}` | {v} |" for k, v in key_numbers(values)]
+    est_info = values["estimation"]
+    lines += [f"| `estimation.startup_max_normalized_error` (warm-up end {est_info['warmup_s']:g} s to "
+              f"t_start {est_info['t_start_s']:g} s, not in the target) | {_fmt(est_info['startup_max_normalized_error'])} |",
+              f"| worst estimation pair | agent {est_info['worst']['agent']} estimating robot "
+              f"{est_info['worst']['teammate']} at t = {_fmt(est_info['worst']['time_s'], 's')} |",
+              f"| `control.effective_rate_sim_hz` | {_fmt(values['control']['effective_rate_sim_hz'])} |",
+              f"| `wrench.internal.peak_force` | {_fmt(values['wrench']['internal']['peak_force'], 'N')} |"]
     est = values["targets"]["estimation"]
     lines += ["", "## Target", "",
               f"- estimation error <= {ESTIMATION_BOUND} (seed 001's bound): {_fmt(est['value'])} -> "

@@ -5,7 +5,9 @@ scenario and overrides some of it, see :func:`read_scenario_data`)::
 
     experiment:   name, duration_s, mode (lockstep | realtime), default case, seed, description
     scene:        the bridge's scene (docs/bridge.md), inline; or scene_file: path relative to this file
-    team:         graph {topology | edges}, k0, stale_timeout_s, sync {policy, slop_s, queue_size, implementation}
+    team:         graph {topology | edges}, k0 [1/s] or consensus_step (k0 * period * largest in-degree, in (0, 1];
+                  an explicit k0 wins),
+                  stale_timeout_s, sync {policy, slop_s, queue_size, implementation}
     controller:   robot-node parameters shared by every robot (names of coop_admittance.robot_params)
     trajectory:   trajectory.* robot parameters without the prefix (type, radius, sweep, ...)
     cases:        {name: {robot parameter: value}}: the four case studies of seed 001 by default
@@ -245,7 +247,7 @@ def scenario_from_mapping(data: Any, path: Path) -> Scenario:
     scene = scene_from_mapping(scene_data, root="scene")
     shared = _robot_params("controller", _mapping(data, "controller"))
     team = _mapping(data, "team")
-    _only(team, "team", ("graph", "k0", "stale_timeout_s", "sync"))
+    _only(team, "team", ("graph", "k0", "consensus_step", "stale_timeout_s", "sync"))
     graph = team.get("graph", {"topology": "directed_ring"})
     if not isinstance(graph, Mapping):
         raise ConfigurationError("team.graph", graph, "a mapping {topology: ...} or {edges: [[j, i], ...]}")
@@ -261,6 +263,8 @@ def scenario_from_mapping(data: Any, path: Path) -> Scenario:
     for key, param in (("k0", "consensus.k0"), ("stale_timeout_s", "consensus.stale_timeout_s")):
         if key in team:
             shared[param] = team[key]
+    if "consensus_step" in team and "k0" not in team:   # an explicit k0 wins (e.g. set by an extending file)
+        shared["consensus.k0"] = _k0_from_step(team["consensus_step"], shared, scene)
     sync = team.get("sync", {})
     _only(sync, "team.sync", ("policy", "slop_s", "queue_size", "implementation"))
     for key, value in sync.items():
@@ -303,6 +307,34 @@ def scenario_from_mapping(data: Any, path: Path) -> Scenario:
         for k in range(scenario.n_robots):
             scenario.robot_parameters(k, c)
     return scenario
+
+
+def _k0_from_step(step: Any, shared: Mapping, scene: SceneConfig) -> float:
+    """k0 [1/s] such that the largest consensus step weight ``k0 * dt_i * in-degree_i`` over the
+    robots equals ``step`` (eq 11 in Euler form is a convex combination for ``step <= 1``).
+
+    ``team.consensus_step`` states the gain in the unit that decides stability, so a scenario keeps
+    a valid gain when its graph or control period changes: 1.0 on a directed ring with 1 ms cycles
+    is k0 = 1000 1/s (every hop relays its in-neighbour's previous estimate), 0.5 on a graph whose
+    largest in-degree is 2 is k0 = 250 1/s.
+    """
+    from coop_estimator.graph import CommunicationGraph
+
+    if isinstance(step, bool) or not isinstance(step, (int, float)) or not 0.0 < step <= 1.0:
+        raise ConfigurationError("team.consensus_step", step, "a number in (0, 1] (k0 * period * in-degree)")
+    n = scene.n_robots
+    topology = ROBOT_SPEC["graph.topology"].validate(shared["graph.topology"])
+    try:
+        if topology == "edges":
+            e = ROBOT_SPEC["graph.edges"].validate(shared["graph.edges"])
+            graph = CommunicationGraph.from_edges(list(zip(e[0::2], e[1::2])), n)
+        else:
+            graph = CommunicationGraph.named(topology, n)
+    except ConfigurationError as exc:
+        name = "graph.edges" if topology == "edges" else "graph.topology"
+        raise ConfigurationError(name, exc.value, exc.expected) from exc
+    worst = max(r.cycle_steps * scene.physics.timestep * graph.in_degree(r.id) for r in scene.robots)
+    return float(step) / worst
 
 
 def _check_recording(recording: Mapping) -> None:
