@@ -161,7 +161,8 @@ cases:
   full: {external.enabled: true, internal.enabled: true}
 # every control-path topic at full rate (1 kHz; offline replay needs every tick's inputs); the
 # ControllerStatus every 10th tick (100 Hz: it pins the merged banks for the replay's check);
-# 2 s between the bridge matching the controllers and its first step, for the recorder to
-# subscribe to the bridge's topics (the orchestrator checks it before the first tick)
-recording: {ground_truth_divisor: 1, status_divisor: 10, start_settle_s: 2.0, chunk_interval_s: 0.5}
+# 3 s between the bridge matching the controllers and its first step, for the recorder to
+# subscribe to the bridge's topics (a missed DDS announcement costs one ~3 s period; the
+# orchestrator checks it before the first tick and starts again if it lost the race)
+recording: {ground_truth_divisor: 1, status_divisor: 10, start_settle_s: 3.0, chunk_interval_s: 0.5}
 metrics: {wrench_floor_N: 1.0, t_start_s: 1.0}   # 6.

@@ -29,7 +29,10 @@ from typing import Sequence
 
 from coop_bringup.processes import ChildFailed
 from coop_bringup.scenario import Scenario, load_scenario
-from coop_bringup.trial import Interrupted, Progress, RunPlan, TrialError, prepare, run_trial
+from coop_bringup.trial import Interrupted, Progress, RunPlan, StartRaceLost, TrialError, prepare, run_trial
+
+#: trials started before giving up on a start-up race lost to slow DDS discovery (trial.StartRaceLost)
+START_ATTEMPTS = 3
 from coop_estimator.errors import ConfigurationError, CoopError
 
 
@@ -57,8 +60,16 @@ def run_case(scenario: Scenario, out: Path, case: str | None, mode: str | None, 
              force: bool, show_progress: bool, label: str = "") -> dict:
     plan: RunPlan = prepare(scenario, out, case, mode, duration, overwrite=force)
     _log(f"{label}{plan.case} ({plan.mode}, {plan.duration_s:g} s sim) -> {plan.out}")
-    progress = Progress(plan.duration_s, enabled=show_progress, label=label)
-    result = run_trial(plan, progress=progress, log=lambda t: _log(label + t))
+    for attempt in range(1, START_ATTEMPTS + 1):
+        progress = Progress(plan.duration_s, enabled=show_progress, label=label)
+        try:
+            result = run_trial(plan, progress=progress, log=lambda t: _log(label + t))
+            break
+        except StartRaceLost as exc:
+            if attempt == START_ATTEMPTS:
+                raise
+            _log(f"{label}{plan.case}: {exc}; starting again ({attempt + 1}/{START_ATTEMPTS})")
+            plan = prepare(scenario, out, case, mode, duration, overwrite=True)
     _log(f"{label}{plan.case}: trial done in {result.wall_s.get('total', 0.0):.1f} s wall "
          f"(trial {result.wall_s.get('trial', 0.0):.1f} s for {plan.duration_s:g} s sim)")
     values = analyse(plan.out)

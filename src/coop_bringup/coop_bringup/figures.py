@@ -188,7 +188,7 @@ def save_series(data: RunData, d: Derived, path: Path, step: int = 5) -> None:
                         f_int_rms=np.sqrt(np.mean(f_int[idx] ** 2, axis=1)),
                         m_int_rms=np.sqrt(np.mean(m_int[idx] ** 2, axis=1)),
                         pos_err=np.linalg.norm(d.pos_err[idx], axis=1), ori_err=d.ori_angle[idx],
-                        est_t=e_t, est_max=e_max,
+                        est_t=e_t, est_max=e_max, t_start=np.array(data.t_start), warmup=np.array(data.warmup_s),
                         t_contact=np.array(np.nan if d.t_contact is None else d.t_contact))
 
 
@@ -208,6 +208,14 @@ def compare_figures(series: Mapping[str, Mapping[str, np.ndarray]], out: Path, t
                 tc = float(s["t_contact"])
                 if np.isfinite(tc):
                     ax.axvline(tc, color=CASE_COLOURS.get(case), linestyle=":", linewidth=0.8)
+            if key == "est_max":  # the start-up (reported apart) would hide the rest: shade it, cap the axis
+                first = next(iter(series.values()))
+                t0, t1 = float(first["warmup"]), float(first["t_start"])
+                if t1 > t0:
+                    ax.axvspan(t0, t1, color="0.85", alpha=0.6, label="start-up (reported apart)")
+                after = [np.nanmax(np.where(s["est_t"] >= t1, s["est_max"], np.nan), initial=0.0) for s in series.values()]
+                ax.set_ylim(0.0, max(6.0, 120.0 * max(after, default=0.0)))
+                ax.axhline(5.0, color="tab:red", linestyle="--", linewidth=0.9, label="5 % (seed 001)")
             _finish(ax, label, xlabel=row == len(panels) - 1)
             ax.legend(fontsize=7, loc="upper left", ncol=4)
         fig.suptitle(f"{suptitle}\n{title} (dotted: first contact of each case)", fontsize=10)
@@ -219,8 +227,8 @@ def compare_figures(series: Mapping[str, Mapping[str, np.ndarray]], out: Path, t
 
     overlay("compare_external", [("f_env", "|f_env| [N]", 1.0), ("m_env", "|mu_env| [N m]", 1.0)],
             "External (environment) wrench on the object, ground truth")
-    overlay("compare_internal", [("f_int_rms", "internal force, RMS over robots [N]", 1.0),
-                                 ("m_int_rms", "internal torque, RMS over robots [N m]", 1.0)],
+    overlay("compare_internal", [("f_int_rms", "|f_I| RMS over robots [N]", 1.0),
+                                 ("m_int_rms", "|mu_I| RMS over robots [N m]", 1.0)],
             "Internal wrench (eq 9), ground truth")
     overlay("compare_tracking", [("pos_err", "|p_od - p_o| [mm]", 1e3),
                                  ("ori_err", "orientation error angle [deg]", float(np.degrees(1.0)))],

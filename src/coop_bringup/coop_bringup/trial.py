@@ -19,8 +19,10 @@ Start-up order (the recorder subscribes to a topic only once it has a publisher,
    to its arm, and the recorder has subscribed to every robot topic;
 2. the bridge, whose first step comes ``recording.start_settle_s`` after it has matched the
    controllers; wait until the recorder has subscribed to every bridge topic. If a robot reported
-   its first tick before that, the run goes on with a warning (raise start_settle_s); the test
-   suite counts the recorded messages.
+   its first tick before that (DDS discovery of the bridge by the recorder can take one
+   announcement period, ~3 s, when its first announcements are missed), everything is stopped and
+   :class:`StartRaceLost` is raised; ``coop-experiment`` then starts the trial again (lockstep is
+   deterministic, so nothing but wall time is lost). The test suite counts the recorded messages.
 
 The trial ends when the bridge exits 0 at ``duration_s``. Then the robots are stopped, then the
 recorder (so that it records the last messages in flight and closes the bag). Ctrl-C (SIGINT),
@@ -69,6 +71,11 @@ class Interrupted(CoopError):
 
 class TrialError(CoopError):
     """The trial could not run (a start-up timeout, a stall)."""
+
+
+class StartRaceLost(TrialError):
+    """The first step came before the recorder had subscribed to every topic (slow DDS discovery);
+    the processes were stopped. A lockstep trial is deterministic: run it again."""
 
 
 def robot_node_name(k: int) -> str:
@@ -424,9 +431,9 @@ def run_trial(plan: RunPlan, progress: Progress | None = None, log: Callable[[st
                            start_timeout_s)
                 result.wall_s["bridge_ready"] = time.monotonic() - bridge_started
                 if graph.first_status_wall is not None:
-                    result.warnings.append("the controllers ticked before the recorder had subscribed to every bridge "
-                                           "topic: the first messages may be missing (raise recording.start_settle_s)")
-                    say("warning: " + result.warnings[-1])
+                    raise StartRaceLost("the controllers ticked before the recorder had subscribed to every bridge "
+                                        f"topic ({result.wall_s['bridge_ready']:.1f} s after the bridge started; DDS "
+                                        "discovery was slow): the bag would miss the first messages")
                 trial_start = time.monotonic()
                 last_sim, last_advance = -1.0, time.monotonic()
                 while True:
