@@ -47,7 +47,7 @@ import yaml
 
 from coop_bringup import ros2_run
 from coop_bringup.domain import claim_domain
-from coop_bringup.processes import ChildFailed, ChildSpec, Supervisor, describe_returncode
+from coop_bringup.processes import ChildFailed, ChildSpec, Supervisor, tail_lines
 from coop_bringup.scenario import Scenario, read_scenario_data, ros_params_file
 from coop_estimator import topics
 from coop_estimator.errors import ConfigurationError, CoopError
@@ -382,111 +382,155 @@ def run_trial(plan: RunPlan, progress: Progress | None = None, log: Callable[[st
     Raises:
         ChildFailed: a process exited on its own (named, with its last log lines).
         Interrupted: SIGINT / SIGTERM / SIGHUP.
+        StartRaceLost: the first step came before the recorder had subscribed (run it again).
         TrialError: a start-up phase timed out, or the simulation stopped advancing.
     """
-    say = log or (lambda text: print(text, file=sys.stderr, flush=True))
-    progress = progress or Progress(plan.duration_s, enabled=False)
-    scenario = plan.scenario
-    marker = plan.marker or f"{plan.scenario.name}-{plan.case}-{uuid.uuid4().hex[:12]}"
-    claim = claim_domain()
-    result = TrialResult(ok=False, domain_id=claim.domain_id, marker=marker, sim_time_s=0.0)
-    t0 = time.monotonic()
-    graph: _Graph | None = None
-    sup = Supervisor(plan.log_dir, claim.env(), marker)
-    n = scenario.n_robots
-    robots = [robot_node_name(r.id) for r in scenario.scene.robots]
+    trial = _Trial(plan, progress or Progress(plan.duration_s, enabled=False),
+                   log or (lambda text: print(text, file=sys.stderr, flush=True)), start_timeout_s, stall_timeout_s)
     try:
         with InterruptGuard() as guard:
-            def wait_until(ready: Callable[[], bool], what: str, timeout: float) -> None:
-                deadline = time.monotonic() + timeout
-                while not ready():
-                    if guard.count:
-                        raise Interrupted(guard.signum, graph.sim_s if graph else 0.0)
-                    sup.check()
-                    if time.monotonic() > deadline:
-                        raise TrialError(f"start-up: {what} not ready after {timeout:.0f} s")
-                    graph.spin(0.05)  # type: ignore[union-attr]
+            trial.guard = guard
             try:
-                graph = _Graph(claim.domain_id, n)
-                sup.start(plan.children[RECORDER_NODE])
-                for name in robots:
-                    sup.start(plan.children[name])
-                robot_topic_list = [t for r in scenario.scene.robots for t in robot_topics(r.id)]
-
-                def robots_ready() -> bool:
-                    return (all(graph.publishes(topics.wrench_bank(r.id), robot_node_name(r.id))
-                                and graph.publishes(topics.joint_command(r.id), robot_node_name(r.id))
-                                and graph.subscribes(topics.arm_state(r.id), robot_node_name(r.id))
-                                for r in scenario.scene.robots)
-                            and all(graph.subscribes(t, RECORDER_NODE) for t in robot_topic_list))
-                wait_until(robots_ready, "robot nodes and the recorder", start_timeout_s)
-                result.wall_s["robots_ready"] = time.monotonic() - t0
-                say(f"{plan.case}: {n} robot nodes and the recorder are up ({result.wall_s['robots_ready']:.1f} s); "
-                    "starting the bridge")
-                bridge_started = time.monotonic()
-                sup.start(plan.children[BRIDGE_NODE])
-                b_topics = bridge_topics(scenario)
-                wait_until(lambda: all(graph.publishes(t, BRIDGE_NODE) and graph.subscribes(t, RECORDER_NODE)
-                                       for t in b_topics), "the bridge and the recorder's subscriptions to it",
-                           start_timeout_s)
-                result.wall_s["bridge_ready"] = time.monotonic() - bridge_started
-                if graph.first_status_wall is not None:
-                    raise StartRaceLost("the controllers ticked before the recorder had subscribed to every bridge "
-                                        f"topic ({result.wall_s['bridge_ready']:.1f} s after the bridge started; DDS "
-                                        "discovery was slow): the bag would miss the first messages")
-                trial_start = time.monotonic()
-                last_sim, last_advance = -1.0, time.monotonic()
-                while True:
-                    if guard.count:
-                        raise Interrupted(guard.signum, graph.sim_s)
-                    finished = sup.check()
-                    graph.spin(0.1)
-                    progress.update(graph.sim_s, graph.states)
-                    if BRIDGE_NODE in finished:
-                        break
-                    if graph.sim_s > last_sim:
-                        last_sim, last_advance = graph.sim_s, time.monotonic()
-                    elif time.monotonic() - last_advance > stall_timeout_s:
-                        raise TrialError(f"the simulation did not advance for {stall_timeout_s:.0f} s of wall time "
-                                         f"(stuck at t = {graph.sim_s:.3f} s)")
-                progress.update(plan.duration_s, graph.states)
-                progress.close()
-                result.wall_s["trial"] = time.monotonic() - trial_start
-                result.final_states = dict(graph.states)
-                stop_start = time.monotonic()
-                codes = sup.stop(robots, immediate=lambda: guard.count >= 2)
-                deadline = time.monotonic() + 1.0  # let the recorder take the last messages in flight
-                while time.monotonic() < deadline:
-                    sup.check()
-                    graph.spin(0.05)
-                codes.update(sup.stop([RECORDER_NODE], immediate=lambda: guard.count >= 2))
-                codes[BRIDGE_NODE] = sup.children[BRIDGE_NODE].poll()
-                result.wall_s["shutdown"] = time.monotonic() - stop_start
-                result.exit_codes = codes
-                for name, code in codes.items():
-                    if code != 0:
-                        child = sup.children[name]
-                        from coop_bringup.processes import tail_lines
-                        raise ChildFailed(name, code, tail_lines(child.log_path), what="did not stop cleanly")
-                result.sim_time_s = plan.duration_s
-                result.ok = True
+                trial.start_robots_and_recorder()
+                trial.start_bridge()
+                trial.run_to_the_end()
+                trial.stop_in_order()
             except BaseException as exc:
-                progress.close()
-                result.sim_time_s = graph.sim_s if graph else 0.0
-                result.error = str(exc) if str(exc) else type(exc).__name__
-                say(f"{plan.case}: stopping every process ({type(exc).__name__})")
-                sup.stop(immediate=lambda: guard.count >= 2)
-                result.exit_codes = {c.name: c.poll() for c in sup.children.values()}
+                trial.abort(exc)
                 raise
     finally:
-        sup.kill_all()
-        if graph is not None:
-            graph.close()
-        claim.release()
-        result.wall_s["total"] = time.monotonic() - t0
-        (plan.out / "run.json").write_text(json.dumps(result.to_json(plan), indent=2))
-        _annotate_bag(plan)
-    return result
+        trial.close()
+    return trial.result
+
+
+class _Trial:
+    """The phases of :func:`run_trial` over one supervisor, graph node and domain claim."""
+
+    def __init__(self, plan: RunPlan, progress: Progress, say: Callable[[str], None], start_timeout_s: float,
+                 stall_timeout_s: float) -> None:
+        self.plan, self.progress, self.say = plan, progress, say
+        self.start_timeout_s, self.stall_timeout_s = start_timeout_s, stall_timeout_s
+        self.scenario = plan.scenario
+        self.robots = [robot_node_name(r.id) for r in self.scenario.scene.robots]
+        marker = plan.marker or f"{plan.scenario.name}-{plan.case}-{uuid.uuid4().hex[:12]}"
+        self.claim = claim_domain()
+        self.result = TrialResult(ok=False, domain_id=self.claim.domain_id, marker=marker, sim_time_s=0.0)
+        self.t0 = time.monotonic()
+        self.sup = Supervisor(plan.log_dir, self.claim.env(), marker)
+        self.graph: _Graph | None = None
+        self.guard = InterruptGuard()
+
+    # ------------------------------------------------------------------ phases
+    def start_robots_and_recorder(self) -> None:
+        """Phase 1: the recorder and the robot nodes; ready when the robots offer their topics and
+        the recorder has subscribed to all of them."""
+        self.graph = graph = _Graph(self.claim.domain_id, self.scenario.n_robots)
+        self.sup.start(self.plan.children[RECORDER_NODE])
+        for name in self.robots:
+            self.sup.start(self.plan.children[name])
+        robots = self.scenario.scene.robots
+        own = [t for r in robots for t in robot_topics(r.id)]
+
+        def ready() -> bool:
+            return (all(graph.publishes(topics.wrench_bank(r.id), robot_node_name(r.id))
+                        and graph.publishes(topics.joint_command(r.id), robot_node_name(r.id))
+                        and graph.subscribes(topics.arm_state(r.id), robot_node_name(r.id)) for r in robots)
+                    and all(graph.subscribes(t, RECORDER_NODE) for t in own))
+        self._wait_until(ready, "robot nodes and the recorder")
+        self.result.wall_s["robots_ready"] = time.monotonic() - self.t0
+        self.say(f"{self.plan.case}: {len(robots)} robot nodes and the recorder are up "
+                 f"({self.result.wall_s['robots_ready']:.1f} s); starting the bridge")
+
+    def start_bridge(self) -> None:
+        """Phase 2: the bridge; ready when the recorder has subscribed to its topics, which must
+        happen before the first step (no controller may have ticked yet)."""
+        graph = self.graph
+        started = time.monotonic()
+        self.sup.start(self.plan.children[BRIDGE_NODE])
+        names = bridge_topics(self.scenario)
+        self._wait_until(lambda: all(graph.publishes(t, BRIDGE_NODE) and graph.subscribes(t, RECORDER_NODE)
+                                     for t in names), "the bridge and the recorder's subscriptions to it")
+        self.result.wall_s["bridge_ready"] = time.monotonic() - started
+        if graph.first_status_wall is not None:
+            raise StartRaceLost("the controllers ticked before the recorder had subscribed to every bridge topic "
+                                f"({self.result.wall_s['bridge_ready']:.1f} s after the bridge started; DDS discovery "
+                                "was slow): the bag would miss the first messages")
+
+    def run_to_the_end(self) -> None:
+        """Phase 3: until the bridge exits 0 at duration_s (progress in simulated time)."""
+        graph, started = self.graph, time.monotonic()
+        last_sim, last_advance = -1.0, started
+        while True:
+            self._check_interrupt()
+            finished = self.sup.check()
+            graph.spin(0.1)
+            self.progress.update(graph.sim_s, graph.states)
+            if BRIDGE_NODE in finished:
+                break
+            if graph.sim_s > last_sim:
+                last_sim, last_advance = graph.sim_s, time.monotonic()
+            elif time.monotonic() - last_advance > self.stall_timeout_s:
+                raise TrialError(f"the simulation did not advance for {self.stall_timeout_s:.0f} s of wall time "
+                                 f"(stuck at t = {graph.sim_s:.3f} s)")
+        self.progress.update(self.plan.duration_s, graph.states)
+        self.progress.close()
+        self.result.wall_s["trial"] = time.monotonic() - started
+        self.result.final_states = dict(graph.states)
+
+    def stop_in_order(self) -> None:
+        """Phase 4: the robots, then (after 1 s for the messages in flight) the recorder; every
+        process must have exited 0."""
+        started = time.monotonic()
+        codes = self.sup.stop(self.robots, immediate=self._second_signal)
+        deadline = time.monotonic() + 1.0
+        while time.monotonic() < deadline:
+            self.sup.check()
+            self.graph.spin(0.05)
+        codes.update(self.sup.stop([RECORDER_NODE], immediate=self._second_signal))
+        codes[BRIDGE_NODE] = self.sup.children[BRIDGE_NODE].poll()
+        self.result.wall_s["shutdown"] = time.monotonic() - started
+        self.result.exit_codes = codes
+        for name, code in codes.items():
+            if code != 0:
+                raise ChildFailed(name, code, tail_lines(self.sup.children[name].log_path), what="did not stop cleanly")
+        self.result.sim_time_s = self.plan.duration_s
+        self.result.ok = True
+
+    def abort(self, exc: BaseException) -> None:
+        """Stop every process in order after a failure or an interruption."""
+        self.progress.close()
+        self.result.sim_time_s = self.graph.sim_s if self.graph else 0.0
+        self.result.error = str(exc) or type(exc).__name__
+        self.say(f"{self.plan.case}: stopping every process ({type(exc).__name__})")
+        self.sup.stop(immediate=self._second_signal)
+        self.result.exit_codes = {c.name: c.poll() for c in self.sup.children.values()}
+
+    def close(self) -> None:
+        """Last resort and bookkeeping: no child survives; run.json and the bag's custom data."""
+        self.sup.kill_all()
+        if self.graph is not None:
+            self.graph.close()
+        self.claim.release()
+        self.result.wall_s["total"] = time.monotonic() - self.t0
+        (self.plan.out / "run.json").write_text(json.dumps(self.result.to_json(self.plan), indent=2))
+        _annotate_bag(self.plan)
+
+    # ------------------------------------------------------------------ helpers
+    def _second_signal(self) -> bool:
+        return self.guard.count >= 2
+
+    def _check_interrupt(self) -> None:
+        if self.guard.count:
+            raise Interrupted(self.guard.signum, self.graph.sim_s if self.graph else 0.0)
+
+    def _wait_until(self, ready: Callable[[], bool], what: str) -> None:
+        deadline = time.monotonic() + self.start_timeout_s
+        while not ready():
+            self._check_interrupt()
+            self.sup.check()
+            if time.monotonic() > deadline:
+                raise TrialError(f"start-up: {what} not ready after {self.start_timeout_s:.0f} s")
+            self.graph.spin(0.05)
 
 
 def _annotate_bag(plan: RunPlan) -> None:
@@ -501,6 +545,3 @@ def _annotate_bag(plan: RunPlan) -> None:
                    "coop.mode": plan.mode, "coop.duration_s": repr(plan.duration_s)})
     write_metadata(plan.bag, replace(meta, custom_data=custom))
 
-
-def exit_summary(result: TrialResult) -> str:
-    return ", ".join(f"{k}: {describe_returncode(v)}" for k, v in sorted(result.exit_codes.items()))

@@ -105,7 +105,8 @@ def test_prepare_writes_a_self_contained_run_directory(tmp_path):
         argv = plan.children[f"robot_{k}"].argv
         assert "__node:=robot_" + str(k) in argv and argv[-1].endswith(f"params/robot_{k}.yaml")
     bridge = files.node_params(BRIDGE_NODE)
-    assert bridge["duration_s"] == 3.0 and bridge["start_settle_s"] == 2.0 and bridge["scene_file"].endswith("scene.yaml")
+    assert bridge["duration_s"] == 3.0 and bridge["start_settle_s"] == s.recording_option("start_settle_s") == 3.0
+    assert bridge["scene_file"].endswith("scene.yaml")
     assert files.node_params(RECORDER_NODE)["topics"] == recorded_topics(s)
     assert plan.children[RECORDER_NODE].stop_order > plan.children["robot_0"].stop_order
     with pytest.raises(ConfigurationError):
