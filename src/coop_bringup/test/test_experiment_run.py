@@ -246,3 +246,23 @@ def test_a_killed_child_fails_the_run_with_its_name(tmp_path):
             os.killpg(proc.pid, signal.SIGKILL)
         for pid in pids_with_marker(marker) if marker else []:
             os.kill(pid, signal.SIGKILL)
+
+
+def test_the_in_process_twin_equals_the_run_with_processes(ci_run):
+    """coop_bringup.inprocess (used for tuning) reproduces the lockstep run bitwise: every bank of
+    every robot and the ground truth are the same numbers."""
+    import numpy as np
+
+    from coop_bringup.inprocess import simulate
+    from coop_bringup.scenario import load_scenario
+
+    out, done, _, _ = ci_run
+    assert done.returncode == 0, done.stderr[-3000:]
+    twin = simulate(load_scenario(CI), "full")
+    with BagReader(out / "bag") as reader:
+        for k in range(N_ROBOTS):
+            cols = reader.arrays(f"/robot_{k}/wrench_bank", ["header.stamp", "wrenches"])
+            np.testing.assert_array_equal(cols["header.stamp"], twin.t_ns)
+            np.testing.assert_array_equal(cols["wrenches"].reshape(-1, N_ROBOTS, 6), twin.bank[k])
+        gt = reader.arrays("/ground_truth/state", ["grasp_wrenches"])["grasp_wrenches"]
+    np.testing.assert_array_equal(gt.reshape(-1, N_ROBOTS, 6), twin.gt_h)
