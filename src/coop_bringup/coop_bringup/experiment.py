@@ -136,8 +136,14 @@ def cmd_params(ns: argparse.Namespace) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="coop-experiment", description=__doc__.split("\n\n")[0],
-                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(
+        prog="coop-experiment", formatter_class=argparse.RawDescriptionHelpFormatter,
+        description="Run a cooperative-transport experiment with real processes (bridge, robot nodes, recorder) "
+                    "and leave a bag, metrics.json, figures and report.md.",
+        epilog="examples:\n  coop-experiment run config/experiments/panda3_board.yaml --case full --out out/demo\n"
+               "  coop-experiment compare config/experiments/panda3_board.yaml --out out/compare\n"
+               "  coop-experiment report out/compare\n"
+               "exit codes: 0 ok, 1 failed run or bad scenario, 2 usage, 130 interrupted")
     sub = parser.add_subparsers(dest="verb", required=True, metavar="{run,compare,report,params}")
 
     def common(p: argparse.ArgumentParser, cases: bool = False) -> None:
