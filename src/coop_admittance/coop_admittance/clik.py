@@ -167,14 +167,18 @@ class Clik:
         """A CLIK using ``model.limits``."""
         return cls(model.limits, config)
 
-    def reset(self, q_dot: object | None = None) -> None:
+    def reset(self, q_dot: object | None = None, q_ddot: object | None = None) -> None:
         """Previous command = ``q_dot`` (n,) [rad/s] (default zero; clipped to the velocity limit),
-        previous acceleration = 0."""
+        previous acceleration = ``q_ddot`` (n,) [rad/s^2] (default zero; clipped to the
+        acceleration limit): what the arm really did, so the jerk of the next command is right."""
         v = np.zeros(self.n) if q_dot is None else np.array(q_dot, dtype=float).reshape(-1)
         if v.shape != (self.n,) or not np.all(np.isfinite(v)):
             raise ConfigurationError("q_dot", q_dot, f"a finite ({self.n},) vector")
+        a = np.zeros(self.n) if q_ddot is None else np.array(q_ddot, dtype=float).reshape(-1)
+        if a.shape != (self.n,) or not np.all(np.isfinite(a)):
+            raise ConfigurationError("q_ddot", q_ddot, f"a finite ({self.n},) vector")
         self._v = np.clip(v, -self._v_max, self._v_max).tolist()
-        self._a = [0.0] * self.n
+        self._a = np.clip(a, -self._a_max, self._a_max).tolist()
 
     @property
     def last_command(self) -> np.ndarray:

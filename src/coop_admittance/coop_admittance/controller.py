@@ -53,6 +53,7 @@ from coop_admittance.closed_chain import ClosedChain
 from coop_admittance.euler import Motion, rotation
 from coop_admittance.frames import BaseFrame
 from coop_admittance.object_model import ObjectModel
+from coop_estimator import team_health
 from coop_estimator.consensus import ConsensusBank
 from coop_estimator.errors import ConfigurationError
 from coop_estimator.ft_sensor import FTProcessor, FTSensorConfig
@@ -186,7 +187,11 @@ class ArmSample:
             when no new reading came with this sample (the previous one is held, see HOLD).
         previous_command_lost: the node knows that the command of the previous tick reached the
             arm too late (realtime: the next sample was already there when it was sent), so the
-            arm reused the command before it (see :meth:`CooperativeController.tick`).
+            arm reused the command before it (see :meth:`CooperativeController.tick`). Only used
+            when ``applied`` is unknown.
+        applied: (n,) the command the arm applied over the cycle that ended at this sample
+            (``ArmState.applied_command``: the Panda's dq_d, the CSP set-point in use), or
+            ``None`` / empty when the arm does not report it (before its control loop started).
     """
 
     t: float
@@ -196,6 +201,7 @@ class ArmSample:
     tau: np.ndarray
     wrist: np.ndarray | None = None
     previous_command_lost: bool = False
+    applied: np.ndarray | None = None
 
 
 @dataclass(frozen=True)
@@ -216,6 +222,7 @@ class TickResult:
         T_world_ee: (4, 4) measured end-effector pose (forward kinematics, nominal base); the last
             one known in HOLD on an invalid sample (identity before any valid sample).
         compute_s: [s] wall time of the tick.
+        ages, health: (N,) relayed team health to publish with the bank (coop_estimator.team_health).
     """
 
     state: State
@@ -233,6 +240,8 @@ class TickResult:
     x_ri: np.ndarray
     T_world_ee: np.ndarray
     compute_s: float
+    ages: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    health: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.uint8))
 
     @property
     def x_ee(self) -> np.ndarray:
@@ -285,6 +294,7 @@ class CooperativeController:
         self._in_neighbours = cfg.in_neighbours
         self.bank = ConsensusBank.from_graph(cfg.graph, cfg.robot_id, cfg.k0, cfg.dt,
                                              stale_timeout_s=cfg.stale_timeout_s)
+        self.team = team_health.TeamHealth(cfg.robot_id, cfg.team_size, cfg.in_neighbours, cfg.stale_timeout_s)
         self.observer = (MomentumObserver(self.model, cfg.observer, self._R_wb)
                          if cfg.hardware == "panda_fci" else None)
         self.ft = FTProcessor(cfg.ft) if cfg.hardware == "estun_ethercat" else None
@@ -314,17 +324,25 @@ class CooperativeController:
         self.counters = {"ticks": 0, "stale_events": 0, "invalid_inputs": 0, "wrist_missing": 0, "gaps": 0,
                          "lost_commands": 0}
         self._applied = np.zeros(self.model.n)  # the last command the arm applied, as far as known
+        self._applied_prev: tuple[int, np.ndarray] | None = None  # (seq, applied) of the previous sample
+        self._ever_running = False
+        self._team_info = False  # banks carry the relayed team health (off for banks without it)
         self.stage_s = [0.0] * len(STAGES)
 
     # ----------------------------------------------------------------------------- inputs
-    def receive_bank(self, sender: int, stamp_s: float, bank: np.ndarray) -> None:
-        """Merge an in-neighbour's published bank (N, 6) stamped ``stamp_s`` [s].
+    def receive_bank(self, sender: int, stamp_s: float, bank: np.ndarray, ages: np.ndarray | None = None,
+                     health: np.ndarray | None = None) -> None:
+        """Merge an in-neighbour's published bank (N, 6) stamped ``stamp_s`` [s], with its relayed
+        team ``ages`` (N,) [s] and ``health`` (N,) codes when given.
 
         Raises:
             coop_estimator.consensus.ConsensusInputError: unknown / non-neighbour sender, wrong
                 shape, non-finite values, stamp going backwards (the node counts and drops it).
         """
         self.bank.receive(sender, stamp_s, bank)
+        if ages is not None and health is not None:
+            self.team.receive(int(sender), stamp_s, ages, health)
+            self._team_info = True
         self._heard.add(int(sender))
 
     def set_arm_status(self, ok: bool, text: str = "") -> None:
@@ -362,6 +380,7 @@ class CooperativeController:
         t3 = pc()
         st[2] = t3 - t2
         state, reason = self._next_state(t, own_ok)
+        ages, health = self.team.ages, self.team.health
         t4 = pc()
         st[3] = t4 - t3
         x_od, xd_od, xdd_od = cfg.trajectory(t - cfg.t_start)
@@ -369,7 +388,7 @@ class CooperativeController:
         st[4] = t5 - t4
         if state is not State.RUNNING:
             self._filters_live = False
-            self._sync_clik(dt, sample.previous_command_lost)
+            self._sync_clik(dt, sample)
             cmd = self.clik.brake(cfg.dt, reason=reason).q_dot
             t6 = pc()
             st[9] = t6 - t5
@@ -378,7 +397,7 @@ class CooperativeController:
             ext = self.external.state
             x_or = ext.x if ext.initialized else x_od
             out = self._result(state, reason, self._to_command(cmd, terms.q), h_e, h_own, _ZEROS6, _ZEROS6,
-                               _ZEROS6, x_od, x_or, _ZEROS6, x_ee, x_ee, T_ee, t0)
+                               _ZEROS6, x_od, x_or, _ZEROS6, x_ee, x_ee, T_ee, t0, ages, health)
             st[10] = pc() - t6
             return out
         if self._first_running is None:
@@ -410,22 +429,23 @@ class CooperativeController:
         t9 = pc()
         st[8] = t9 - t8
         T_base_ref, twist_base = self.base.twist_motion_to_base(x_ri, xd_ri)
-        self._sync_clik(dt, sample.previous_command_lost)
+        self._sync_clik(dt, sample)
         q_dot = self.clik.step_terms(terms, T_base_ref, twist_base, cfg.dt).q_dot
         t10 = pc()
         st[9] = t10 - t9
         out = self._result(state, reason, self._to_command(q_dot, terms.q), h_e, h_own, h_o, gamma,
-                           h_int, x_od, x_or, xd_or, x_di, x_ri, self._measured_pose(terms), t0)
+                           h_int, x_od, x_or, xd_or, x_di, x_ri, self._measured_pose(terms), t0, ages, health)
         st[10] = pc() - t10
         return out
 
-    def hold(self, reason: str, q: np.ndarray | None = None) -> TickResult:
+    def hold(self, reason: str, q: np.ndarray | None = None, t: float | None = None) -> TickResult:
         """Tick on an invalid own sample: HOLD and the braking command; nothing else is updated.
 
         Args:
             reason: why (reported in the status).
             q: (n,) [rad] the sample's joint positions if they are valid (an ESTUN arm without a
                 set-point yet then holds them); ``None`` otherwise.
+            t: [s] the sample's stamp if it is valid (the published team ages refer to it).
 
         Returns:
             The result; its ``command`` is ``None`` on an ESTUN arm that has no set-point yet and no
@@ -442,9 +462,11 @@ class CooperativeController:
         else:
             command = self._to_command(cmd, q)
         bank = self.bank.estimates
+        now = t if t is not None else (self._last_t if self._last_t is not None else 0.0)
+        ages, health = self.team.update(now, team_health.FAULT if not self._arm_ok else team_health.HOLD)
         x = pose_vector(self._T_world_ee)  # the references are unknown: the last measured pose
         return self._result(State.HOLD, reason, command, bank, bank[self.config.robot_id], _ZEROS6, _ZEROS6,
-                            _ZEROS6, x, x, _ZEROS6, x, x, self._T_world_ee, t0)
+                            _ZEROS6, x, x, _ZEROS6, x, x, self._T_world_ee, t0, ages, health)
 
     # ----------------------------------------------------------------------------- parts
     def _own_wrench(self, terms: RobotTerms, sample: ArmSample) -> np.ndarray:
@@ -472,30 +494,57 @@ class CooperativeController:
         return T
 
     def _next_state(self, t: float, own_ok: bool) -> tuple[State, str]:
-        """WAITING -> RUNNING -> HOLD / FAULT (module docstring)."""
+        """WAITING -> RUNNING -> HOLD / FAULT (module docstring); updates the relayed team health.
+
+        The robot's OWN health (what it relays) comes from its own arm and inputs only; the team
+        problems it learns from the relayed health (a teammate silent beyond the timeout, or not
+        OK) keep it WAITING before the first RUNNING tick and send it to HOLD afterwards. Banks
+        handed over without ages/health (in-process use) leave the team check off.
+        """
         previous = self.state
         cfg = self.config
         missing = [j for j in self._in_neighbours if j not in self._heard]
+        wrist_silent = self.ft is not None and (self._last_wrist_t is None
+                                                or t - self._last_wrist_t > cfg.stale_timeout_s)
+        if not self._arm_ok:
+            own = team_health.FAULT
+        elif self.ft is not None and not self.ft.calibrated:
+            own = team_health.NOT_READY
+        elif not own_ok or wrist_silent:
+            own = team_health.HOLD
+        else:
+            own = team_health.OK
+        self.team.update(t, own)
         if not self._arm_ok:
             state, reason = State.FAULT, f"arm error: {self._arm_text}" if self._arm_text else "arm error"
         elif missing:
             state, reason = State.WAITING, "waiting for robots " + ", ".join(map(str, missing))
-        elif self.ft is not None and not self.ft.calibrated:
+        elif own == team_health.NOT_READY:
             state, reason = State.WAITING, f"estimating the F/T bias ({self.ft.samples_collected} samples)"
         elif not own_ok:
             state, reason = State.HOLD, "own wrench estimate is not finite"
-        elif self.ft is not None and (self._last_wrist_t is None or t - self._last_wrist_t > cfg.stale_timeout_s):
+        elif wrist_silent:
             age = math.inf if self._last_wrist_t is None else t - self._last_wrist_t
             state, reason = State.HOLD, f"no wrist F/T reading for {age * 1e3:.1f} ms"
+        elif self.bank.stale_neighbours(t):
+            staleness = self.bank.staleness(t)
+            ages = ", ".join(f"robot {j}: {staleness.ages[j] * 1e3:.1f} ms" for j in staleness.stale)
+            state, reason = State.HOLD, f"stale in-neighbours ({ages} > {cfg.stale_timeout_s * 1e3:.0f} ms)"
+            if previous is not State.HOLD or not self.reason.startswith("stale"):
+                self.counters["stale_events"] += 1
         else:
-            if self.bank.stale_neighbours(t):
-                staleness = self.bank.staleness(t)
-                ages = ", ".join(f"robot {j}: {staleness.ages[j] * 1e3:.1f} ms" for j in staleness.stale)
-                state, reason = State.HOLD, f"stale in-neighbours ({ages} > {cfg.stale_timeout_s * 1e3:.0f} ms)"
-                if previous is not State.HOLD or not self.reason.startswith("stale"):
-                    self.counters["stale_events"] += 1
+            problems = self.team.problems() if self._team_info else []
+            if problems:
+                text = ", ".join(p.describe(cfg.stale_timeout_s) for p in problems)
+                if self._ever_running:
+                    state, reason = State.HOLD, f"team: {text}"
+                    if previous is not State.HOLD or not self.reason.startswith("team"):
+                        self.counters["stale_events"] += 1
+                else:
+                    state, reason = State.WAITING, f"waiting for the team: {text}"
             else:
                 state, reason = State.RUNNING, ""
+                self._ever_running = True
         self.state, self.reason = state, reason
         return state, reason
 
@@ -516,15 +565,32 @@ class CooperativeController:
         else:
             self._restart_filters(x_od, xd_od, xdd_od)
 
-    def _sync_clik(self, dt: float, lost: bool) -> None:
+    def _sync_clik(self, dt: float, sample: ArmSample) -> None:
         """Make CLIK's previous command the one the arm actually applied.
 
         CLIK limits the change from its previous command over one hardware cycle, as the FCI checks
-        it. A cycle without a command (this tick comes more than 1.5 periods after the previous:
-        samples were skipped) or a command that came too late (``lost``) makes the arm reuse its
-        last applied command; for the arm the acceleration of that cycle is zero (hardware.py).
+        it. When the arm reports what it applied (``sample.applied``, the Panda's dq_d), CLIK
+        restarts from exactly that, with the acceleration of the previous cycle if the previous
+        sample was the preceding cycle (else zero). Without it: a cycle without a command (this
+        tick comes more than 1.5 periods after the previous: samples were skipped) or a command
+        that came too late (``previous_command_lost``) makes the arm reuse its last applied
+        command, whose acceleration is zero (hardware.py). ESTUN set-points are positions: there
+        the previous velocity is the set-point difference.
         """
-        if lost:
+        applied = sample.applied
+        n = self.model.n
+        if applied is not None and len(applied) == n and self.config.hardware == "panda_fci":
+            v = np.array(applied, dtype=float)
+            prev = self._applied_prev
+            a = (v - prev[1]) / self.config.dt if prev is not None and prev[0] == sample.seq - 1 else None
+            self._applied_prev = (sample.seq, v)
+            if not np.array_equal(v, self.clik.last_command):
+                self.counters["lost_commands"] += 1
+            self.clik.reset(v, a)
+            self._applied = v
+            return
+        self._applied_prev = None
+        if sample.previous_command_lost:
             self.counters["lost_commands"] += 1
             self.clik.reset(self._applied)
         elif dt > 1.5 * self.config.dt:
@@ -550,6 +616,7 @@ class CooperativeController:
 
     def _result(self, state: State, reason: str, command: np.ndarray | None, h_e: np.ndarray, h_own: np.ndarray,
                 h_o: np.ndarray, gamma: np.ndarray, h_int: np.ndarray, x_od: np.ndarray, x_or: np.ndarray,
-                xd_or: np.ndarray, x_di: np.ndarray, x_ri: np.ndarray, T_ee: np.ndarray, t0: float) -> TickResult:
+                xd_or: np.ndarray, x_di: np.ndarray, x_ri: np.ndarray, T_ee: np.ndarray, t0: float,
+                ages: np.ndarray, health: np.ndarray) -> TickResult:
         return TickResult(state, reason, command, h_e, h_own, h_o, gamma, h_int, x_od, x_or, xd_or, x_di, x_ri,
-                          T_ee, time.perf_counter() - t0)
+                          T_ee, time.perf_counter() - t0, ages, health)

@@ -111,6 +111,8 @@ class ArmStateView:
         robot_id, seq: as in the message.
         position, velocity, effort: (n,) float64 [rad, rad/s, N m] (lengths as received).
         names: number of joint names.
+        applied: the command the arm applied over the cycle that ended at this sample (empty
+            before the arm's control loop started or while it is stopped).
     """
 
     stamp_ns: int
@@ -120,6 +122,7 @@ class ArmStateView:
     velocity: np.ndarray
     effort: np.ndarray
     names: int
+    applied: np.ndarray
 
 
 @dataclass(frozen=True, slots=True)
@@ -127,6 +130,7 @@ class WrenchBankView:
     """A decoded ``coop_msgs/WrenchBank``; ``wrenches`` (6 N,) float64 is a read-only view.
 
     ``header.stamp`` is a ``builtin_interfaces/Time``, what a message_filters synchronizer reads.
+    ``ages`` (float64) and ``health`` (uint8) are the relayed team health (coop_estimator.team_health).
     """
 
     header: Header
@@ -135,6 +139,8 @@ class WrenchBankView:
     seq: int
     team_size: int
     wrenches: np.ndarray
+    ages: np.ndarray
+    health: np.ndarray
 
 
 def _check_cdr(data: bytes) -> None:
@@ -157,6 +163,16 @@ def _f64s(data: bytes, p: int) -> tuple[np.ndarray, int]:
     if p + 8 * n > len(data):
         raise CdrError(f"truncated message: {8 * n} bytes needed at offset {p} of {len(data)}")
     return np.frombuffer(data, dtype="<f8", count=n, offset=p), p + 8 * n
+
+
+def _u8s(data: bytes, p: int) -> tuple[np.ndarray, int]:
+    """uint8[] at offset p (count aligned to 4)."""
+    p += (4 - p) % 4
+    (n,) = _U32.unpack_from(data, p)
+    p += 4
+    if p + n > len(data):
+        raise CdrError(f"truncated message: {n} bytes needed at offset {p} of {len(data)}")
+    return np.frombuffer(data, dtype=np.uint8, count=n, offset=p), p + n
 
 
 def arm_state_view(data: bytes) -> ArmStateView:
@@ -190,9 +206,10 @@ def arm_state_view(data: bytes) -> ArmStateView:
         position, p = _f64s(data, p)
         velocity, p = _f64s(data, p)
         effort, p = _f64s(data, p)
+        applied, p = _f64s(data, p)
     except struct.error as exc:
         raise CdrError(f"truncated message ({exc})") from None
-    return ArmStateView(sec * 1_000_000_000 + nanosec, robot_id, seq, position, velocity, effort, names)
+    return ArmStateView(sec * 1_000_000_000 + nanosec, robot_id, seq, position, velocity, effort, names, applied)
 
 
 def wrench_bank_view(data: bytes) -> WrenchBankView:
@@ -216,10 +233,12 @@ def wrench_bank_view(data: bytes) -> WrenchBankView:
         _need(data, p)
         team = data[p]
         wrenches, p = _f64s(data, p + 1)
+        ages, p = _f64s(data, p)
+        health, p = _u8s(data, p)
     except struct.error as exc:
         raise CdrError(f"truncated message ({exc})") from None
     return WrenchBankView(Header(Time(sec=sec, nanosec=nanosec), frame), sec * 1_000_000_000 + nanosec, sender, seq,
-                          team, wrenches)
+                          team, wrenches, ages, health)
 
 
 class _Template:
@@ -256,6 +275,13 @@ class _Template:
             self._align(8)
         at = len(self.buf)
         self.buf += bytes(8 * n)
+        return at
+
+    def u8s(self, n: int) -> int:
+        self._align(4)
+        self.buf += _U32.pack(n)
+        at = len(self.buf)
+        self.buf += bytes(n)
         return at
 
 
@@ -307,9 +333,19 @@ class WrenchBankWriter(_Writer):
         self._seq_at = t.u64()
         t.u8(team_size)
         self._values_at = t.f64s(6 * team_size)
+        self._ages_at = t.f64s(team_size)
+        self._health_at = t.u8s(team_size)
         self._n = 6 * team_size
+        self._team = team_size
         self._buf = t.buf
 
-    def pack(self, stamp_ns: int, seq: int, bank: np.ndarray) -> bytes:
-        """The bank (N, 6) [N, N m] stamped ``stamp_ns`` [ns] with counter ``seq``."""
+    def pack(self, stamp_ns: int, seq: int, bank: np.ndarray, ages: np.ndarray, health: np.ndarray) -> bytes:
+        """The bank (N, 6) [N, N m], team ages (N,) [s] and health (N,) stamped ``stamp_ns`` [ns], counter ``seq``."""
+        a = np.ascontiguousarray(ages, dtype="<f8").reshape(-1)
+        h = np.ascontiguousarray(health, dtype=np.uint8).reshape(-1)
+        if a.shape[0] != self._team or h.shape[0] != self._team:
+            raise CdrError(f"{a.shape[0]} ages / {h.shape[0]} health codes for a team of {self._team}")
+        buf = self._buf
+        buf[self._ages_at:self._ages_at + 8 * self._team] = a.tobytes()
+        buf[self._health_at:self._health_at + self._team] = h.tobytes()
         return self._pack(stamp_ns, seq, bank)

@@ -375,6 +375,10 @@ class RobotNode(Node):
             return "bank_wrong_size", f"{len(values)} wrench values, expected {6 * self.team}"
         if not np.isfinite(values).all():
             return "bank_non_finite", "NaN or inf in the wrenches"
+        if len(msg.ages) != self.team or len(msg.health) != self.team:
+            return "bank_wrong_size", f"{len(msg.ages)} ages / {len(msg.health)} health codes, expected {self.team}"
+        if np.isnan(msg.ages).any() or (msg.ages < 0.0).any():
+            return "bank_non_finite", "NaN or negative team ages"
         t_ns = msg.stamp_ns
         if t_ns < self._bank_ns[j]:
             return "bank_stamp_backwards", f"stamp {t_ns * 1e-9:.6f} s < last {self._bank_ns[j] * 1e-9:.6f} s"
@@ -448,7 +452,8 @@ class RobotNode(Node):
         self._merged_ns = key
         for j, msg in zip(self.in_neighbours, banks):
             try:
-                self.controller.receive_bank(j, msg.stamp_ns * 1e-9, msg.wrenches.reshape(self.team, 6))
+                self.controller.receive_bank(j, msg.stamp_ns * 1e-9, msg.wrenches.reshape(self.team, 6),
+                                             msg.ages, msg.health)
             except ConsensusInputError as exc:  # checked on arrival already: not expected
                 self._invalid(f"bank_{exc.reason}" if f"bank_{exc.reason}" in self.invalid else "bank_wrong_size",
                               str(exc))
@@ -485,16 +490,17 @@ class RobotNode(Node):
         if reason:
             self._invalid(reason, text)
             q_ok = q if q is not None and np.isfinite(q).all() else None
-            result = self.controller.hold(text, q_ok)
+            result = self.controller.hold(text, q_ok, t_ns * 1e-9)
         else:
             try:
+                applied = msg.applied if msg.applied.shape == (n,) and np.isfinite(msg.applied).all() else None
                 result = self.controller.tick(ArmSample(t_ns * 1e-9, msg.seq, q, qd,
                                                         tau if tau is not None else np.zeros(n), wrist,
-                                                        previous_command_lost=self._late))
+                                                        previous_command_lost=self._late, applied=applied))
             except (CoopError, np.linalg.LinAlgError) as exc:
                 self.counters["controller_errors"] += 1
                 self.get_logger().error(f"controller error at t = {t_ns * 1e-9:.6f} s: {exc}")
-                result = self.controller.hold(f"controller error: {exc}", q)
+                result = self.controller.hold(f"controller error: {exc}", q, t_ns * 1e-9)
         self._prev_tick_ns = t_ns
         t2 = pc()
         self._publish(msg, result, {"gate": gate, "merge": t1 - t0, "tick": t2 - t1})
@@ -518,7 +524,7 @@ class RobotNode(Node):
         pc = time.perf_counter
         t_ns = msg.stamp_ns
         self._seq += 1
-        bank = self._bank_writer.pack(t_ns, self._seq, r.bank)
+        bank = self._bank_writer.pack(t_ns, self._seq, r.bank, r.ages, r.health)
         values = self._command_values(r)
         cmd = None if values is None else self._cmd_writer.pack(t_ns, msg.seq, values)
         if cmd is None:

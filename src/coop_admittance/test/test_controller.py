@@ -228,6 +228,28 @@ def test_a_lost_command_limits_the_change_from_the_one_before() -> None:
     assert np.all(np.abs(v - applied) <= lim.jerk * DT * DT * (1 + 1e-9))
 
 
+def test_the_applied_command_the_arm_reports_is_where_clik_restarts() -> None:
+    """With ArmState.applied_command (the Panda's dq_d) the controller needs no guess: the next
+    command changes the applied one within the limits, with the acceleration of the last cycle
+    taken from two consecutive reports. A report that differs from the last command sent counts
+    as a lost command."""
+    c = controller(0)
+    lim = c.model.limits
+    t = _accelerating(c)
+    v1 = c._applied                 # applied, then reused: the last command sent was lost on its way
+    c.receive_bank(2, t - DT, np.zeros((3, 6)))
+    c.tick(static_sample(c, t, H[0], applied=v1))     # the arm reports v1 over the last cycle
+    assert c.counters["lost_commands"] == 1
+    sent = c.clik.last_command
+    assert np.all(np.abs(sent - v1) <= lim.jerk * DT * DT * (1 + 1e-9))  # a = 0 over the reused cycle
+    c.receive_bank(2, t, np.zeros((3, 6)))
+    v = c.tick(static_sample(c, t + DT, H[0], applied=sent)).command   # this one arrived
+    assert c.counters["lost_commands"] == 1
+    a_prev = (sent - v1) / DT
+    assert np.all(np.abs((v - sent) / DT - a_prev) <= lim.jerk * DT * (1 + 1e-9))
+    assert np.all(np.abs(v - sent) <= lim.acceleration * DT * (1 + 1e-9))
+
+
 def test_resume_after_hold_starts_from_the_last_reference_not_the_desired_one() -> None:
     c = controller(0, "full", **{"control.warmup_s": 0.01})
     h_push = np.array([0.0, 5.0, 0.0, 0.0, 0.0, 0.0])  # a steady push the external filter yields to

@@ -119,10 +119,13 @@ def test_four_robot_non_ring_graph_works_by_configuration_only(ros_domain, cell:
     assert result["statuses"][1][-1][4] == [0, 3]  # ControllerStatus.in_neighbours of robot 1
 
 
-def test_killing_a_node_drives_its_out_neighbours_to_hold_within_the_timeout(ros_domain, cell: Team) -> None:
-    """Bidirectional ring of 3 (both others hear robot 1), plant at a fixed 200 Hz, robot 1 SIGKILLed."""
+@pytest.mark.parametrize("topology", ["bidirectional_ring", "directed_ring"])
+def test_killing_a_node_drives_the_others_to_hold_within_the_timeout(ros_domain, cell: Team, topology: str) -> None:
+    """Ring of 3, plant at a fixed 200 Hz, robot 1 SIGKILLed. Bidirectional: both others hear robot 1
+    (stale in-neighbour). Directed 0 -> 1 -> 2 -> 0: robot 2 hears robot 1, robot 0 does not and
+    learns of the silence through the team health robot 2 relays (coop_estimator.team_health)."""
     period, timeout = 0.005, 0.05
-    params = board_team(mode="realtime", **{"trajectory.type": "constant", "graph.topology": "bidirectional_ring",
+    params = board_team(mode="realtime", **{"trajectory.type": "constant", "graph.topology": topology,
                                             "control.period_s": period, "consensus.k0": 80.0,
                                             "consensus.stale_timeout_s": timeout, "observer.gain": [20.0]})
     victim = None
@@ -148,8 +151,10 @@ def test_killing_a_node_drives_its_out_neighbours_to_hold_within_the_timeout(ros
         t_hold = holds[0][0] * 1e-9
         # stale means age > timeout: the first tick after last + timeout (+ one period for the last
         # bank that may not have reached k before the kill, one of scheduling slack)
-        assert timeout - 2 * period <= t_hold - last_bank <= timeout + 2 * period, (t_hold, last_bank)
-        assert "stale in-neighbours" in holds[0][2] and "robot 1" in holds[0][2], holds[0][2]
+        assert timeout - 2 * period <= t_hold - last_bank <= timeout + 2 * period + 1e-9, (t_hold, last_bank)
+        direct = topology == "bidirectional_ring" or k == 2
+        expected = "stale in-neighbours" if direct else "team: robot 1 silent"
+        assert expected in holds[0][2] and "robot 1" in holds[0][2], holds[0][2]
         assert statuses[-1][1] == STATE["HOLD"] and statuses[-1][5] >= 1  # stale_events counted
         last_cmds = [c for c in result["commands"][k] if c[0] * period > t_hold + 0.4]
         assert last_cmds and np.abs(last_cmds[-1][1]).max() <= 1e-9  # braked to zero velocity

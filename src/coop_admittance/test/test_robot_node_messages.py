@@ -47,20 +47,31 @@ def test_arm_state_view_reads_what_rclpy_wrote(trial: int) -> None:
 @pytest.mark.parametrize("team", [1, 2, 3, 7])
 def test_wrench_bank_view_and_writer_round_trip(team: int) -> None:
     bank = RNG.normal(size=(team, 6))
+    ages = np.abs(RNG.normal(size=team))
+    ages[0] = np.inf                                   # never heard is inf on the wire
+    health = RNG.integers(0, 4, size=team).astype(np.uint8)
     writer = m.WrenchBankWriter("world", sender_id=team - 1, team_size=team)
-    data = writer.pack(1_234_567_890_123, 42, bank)
+    data = writer.pack(1_234_567_890_123, 42, bank, ages, health)
     msg = deserialize_message(data, WrenchBank)
     assert (msg.header.stamp.sec, msg.header.stamp.nanosec) == (1234, 567_890_123)
     assert (msg.header.frame_id, msg.sender_id, msg.seq, msg.team_size) == ("world", team - 1, 42, team)
     np.testing.assert_array_equal(np.array(msg.wrenches), bank.ravel())
+    np.testing.assert_array_equal(np.array(msg.ages), ages)
+    np.testing.assert_array_equal(np.frombuffer(bytes(msg.health), dtype=np.uint8), health)
     view = m.wrench_bank_view(serialize_message(msg))
     assert view.header.stamp == msg.header.stamp and view.header.frame_id == "world"
     assert (view.stamp_ns, view.sender_id, view.seq, view.team_size) == (1_234_567_890_123, team - 1, 42, team)
     np.testing.assert_array_equal(view.wrenches, bank.ravel())
-    data2 = writer.pack(5, 43, -bank)  # the template is reused: nothing of the first message remains
+    np.testing.assert_array_equal(view.ages, ages)
+    np.testing.assert_array_equal(view.health, health)
+    data2 = writer.pack(5, 43, -bank, ages + 1.0, 3 - health)  # the template is reused: nothing of the first remains
     msg2 = deserialize_message(data2, WrenchBank)
     assert msg2.seq == 43 and msg2.header.stamp.nanosec == 5
     np.testing.assert_array_equal(np.array(msg2.wrenches), -bank.ravel())
+    np.testing.assert_array_equal(np.array(msg2.ages), ages + 1.0)
+    np.testing.assert_array_equal(np.frombuffer(bytes(msg2.health), dtype=np.uint8), 3 - health)
+    with pytest.raises(m.CdrError, match="ages"):
+        writer.pack(5, 44, bank, ages[:-1], health)
 
 
 @pytest.mark.parametrize("frame,joints,mode", [("base_0", 7, 0), ("base_12", 6, 1), ("", 1, 2)])
@@ -78,9 +89,12 @@ def test_joint_command_writer_matches_rclpy(frame: str, joints: int, mode: int) 
 
 
 def test_malformed_bytes_raise_cdr_error() -> None:
-    good = serialize_message(WrenchBank(team_size=1, wrenches=array.array("d", [0.0] * 6)))
-    with pytest.raises(m.CdrError, match="truncated"):
-        m.wrench_bank_view(good[:-3])
+    good = serialize_message(WrenchBank(team_size=1, wrenches=array.array("d", [0.0] * 6),
+                                        ages=array.array("d", [0.0]), health=[0]))
+    assert m.wrench_bank_view(good).health.tolist() == [0]
+    for cut in (len(good) - 5, 40):            # inside the health count / inside the wrenches
+        with pytest.raises(m.CdrError, match="truncated"):
+            m.wrench_bank_view(good[:cut])
     with pytest.raises(m.CdrError, match="not little-endian plain CDR"):
         m.wrench_bank_view(b"\x00\x00\x00\x00" + good[4:])
     with pytest.raises(m.CdrError, match="truncated"):

@@ -64,14 +64,17 @@ def _time(ns: int) -> Time:
     return Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
 
 
-def bank(sender: int, s: int, n: int = 3, values: list[float] | None = None, team_size: int | None = None) -> bytes:
-    """A serialized WrenchBank (the node subscribes to raw bytes)."""
+def bank(sender: int, s: int, n: int = 3, values: list[float] | None = None, team_size: int | None = None,
+         ages: list[float] | None = None, health: list[int] | None = None) -> bytes:
+    """A serialized WrenchBank (the node subscribes to raw bytes); the team fresh and OK by default."""
     msg = WrenchBank()
     msg.header.stamp = _time(s * DT_NS)
     msg.sender_id = sender
     msg.seq = s + 1
     msg.team_size = n if team_size is None else team_size
     msg.wrenches = array.array("d", [0.0] * (6 * n) if values is None else values)
+    msg.ages = array.array("d", [0.0] * n if ages is None else ages)
+    msg.health = [0] * n if health is None else health
     return serialize_message(msg)
 
 
@@ -104,6 +107,10 @@ def test_each_bad_bank_is_dropped_and_counted_by_reason(context) -> None:
             (bank(0, 9, 4, values=[0.0] * 23 + [math.nan]), "bank_non_finite"),
             (bank(0, 9, 4, values=[math.inf] + [0.0] * 22 + [-math.inf]), "bank_non_finite"),
             (bank(0, 10 + 51, 4), "bank_stamp_future"),       # > own arm + 50 ms
+            (bank(0, 9, 4, ages=[0.0, 0.0]), "bank_wrong_size"),  # team health of the wrong length
+            (bank(0, 9, 4, health=[0, 0]), "bank_wrong_size"),
+            (bank(0, 9, 4, ages=[0.0, math.nan, 0.0, 0.0]), "bank_non_finite"),
+            (bank(0, 9, 4, ages=[0.0, -1.0, 0.0, 0.0]), "bank_non_finite"),
         ]
         for msg, reason in cases:
             before = dict(node.invalid)
@@ -118,7 +125,7 @@ def test_each_bad_bank_is_dropped_and_counted_by_reason(context) -> None:
         assert node.invalid["bank_stamp_backwards"] == 1
         node._on_bank(0, bank(0, 10 + 50, 4))                   # exactly the timeout ahead: accepted
         assert node._bank_ns[0] == 60 * DT_NS
-        assert node.counters["invalid_messages"] == 11 == sum(node.invalid.values())
+        assert node.counters["invalid_messages"] == 15 == sum(node.invalid.values())
         assert set(node.invalid) == set(INVALID_REASONS)
     finally:
         node.destroy_node()

@@ -13,3 +13,14 @@ uint8 sender_id           # publishing robot id, 0 .. team_size-1
 uint64 seq                # sender's control-cycle counter, strictly increasing
 uint8 team_size           # N, number of robots in the team
 float64[] wrenches        # 6*N values [N, N m]: entry k = ^i h_k (world, about p_k); entry sender_id = own measurement
+
+# Team health, relayed like the estimates (each robot leads its own entry, the others keep the
+# freshest entry any in-neighbour reported): this is how a robot learns that a robot it does not
+# hear directly has fallen silent or stopped (coop_estimator/team_health.py).
+uint8 HEALTH_OK = 0        # robot k's own inputs and arm are fine (it may still hold because of others)
+uint8 HEALTH_HOLD = 1      # robot k holds because of its own inputs (invalid arm sample, silent wrist sensor)
+uint8 HEALTH_FAULT = 2     # robot k's arm reports an error
+uint8 HEALTH_NOT_READY = 3 # robot k is not ready yet (e.g. estimating its F/T bias)
+uint8 HEALTH_UNKNOWN = 255 # nothing heard of robot k yet
+float64[] ages            # N values [s]: age at header.stamp of the newest information about robot k in this bank (own entry 0; inf = never heard)
+uint8[] health            # N values: robot k's own health (HEALTH_*), as of that information

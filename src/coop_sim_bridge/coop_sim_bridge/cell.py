@@ -32,7 +32,7 @@ given the same configuration and the same commands (by step), the sample stream 
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from enum import Enum
 
 import mujoco
@@ -75,6 +75,8 @@ class ArmSample:
         robot_id: arm id; seq: hardware cycle counter; stamp_ns: [ns] sim time of the state.
         position: (n,) [rad]; velocity: (n,) [rad/s]; effort: (n,) [N m] measured tau_J
         (the previous step's link-side torque, see the module docstring), noise included.
+        applied: the command the hardware applied over the previous cycle (the Panda's dq_d, the
+        CSP set-point in use); empty before its control loop started or while it is stopped.
     """
 
     robot_id: int
@@ -83,6 +85,7 @@ class ArmSample:
     position: np.ndarray
     velocity: np.ndarray
     effort: np.ndarray
+    applied: np.ndarray = field(default_factory=lambda: np.zeros(0))
 
 
 @dataclass(frozen=True)
@@ -288,7 +291,7 @@ class CellSimulation:
             else:
                 q, qd, tau = q.copy(), qd.copy(), arm.tau_J.copy()
             samples.append(ArmSample(robot_id=k, seq=seq, stamp_ns=stamp, position=_ro(q), velocity=_ro(qd),
-                                     effort=_ro(tau)))
+                                     effort=_ro(tau), applied=_ro(arm.hw.applied_command)))
         return tuple(samples)
 
     def submit(self, robot_id: int, seq: int, mode: int, values: object, *,

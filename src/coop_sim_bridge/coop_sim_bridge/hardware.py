@@ -138,6 +138,17 @@ class _ArmHardware:
     def ok(self) -> bool:
         return self._code == Code.OK
 
+    @property
+    def applied_command(self) -> np.ndarray:
+        """The command applied over the last cycle (n,) (``ArmState.applied_command``), or an empty
+        array before the control loop started and while the arm is stopped by an error."""
+        if self._code != Code.OK or not self._started:
+            return np.zeros(0)
+        return self._applied()
+
+    def _applied(self) -> np.ndarray:  # pragma: no cover - each profile defines it
+        raise NotImplementedError
+
     def reset(self, q: np.ndarray) -> str:
         """Clear a latched error; the arm holds ``q`` (n,) [rad] and waits for a first command."""
         if self._code == Code.OK:
@@ -247,6 +258,10 @@ class PandaFci(_ArmHardware):
         if self._code == Code.OK:
             self._started = True
             self._mode = mode
+
+    def _applied(self) -> np.ndarray:
+        """The velocity in use (the Panda's dq_d) [rad/s], or the torque command [N m]."""
+        return (self._v if self._mode == Mode.VELOCITY else self._tau).copy()
 
     def _velocity_command(self, v: np.ndarray, q: np.ndarray, check: bool) -> None:
         lim = self.limits
@@ -371,6 +386,10 @@ class EstunCsp(_ArmHardware):
     @property
     def setpoint(self) -> np.ndarray:
         """The current cycle's target set-point (n,) [rad] (copy)."""
+        return self._sp.copy()
+
+    def _applied(self) -> np.ndarray:
+        """The set-point in use [rad]."""
         return self._sp.copy()
 
     def cycle(self, mode: Mode | None, values: np.ndarray | None, q: np.ndarray, gravity: np.ndarray) -> None:

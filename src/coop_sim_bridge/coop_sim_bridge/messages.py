@@ -47,6 +47,7 @@ def arm_state_msg(sample: ArmSample, joint_names: list[str]) -> ArmState:
     js.position = doubles(sample.position)
     js.velocity = doubles(sample.velocity)
     js.effort = doubles(sample.effort)
+    msg.applied_command = doubles(sample.applied)
     return msg
 
 

@@ -89,6 +89,25 @@ def test_joint_velocity_ramp_is_tracked() -> None:
     assert worst_q < 1e-3, f"position lag {worst_q:.2e} rad"
 
 
+def test_samples_report_the_command_the_arm_applied() -> None:
+    """ArmState.applied_command: empty before the control loop starts, then the velocity applied
+    over the previous cycle (the Panda's dq_d): the accepted command, or the reused one when a
+    command is missing; empty again while a reflex stops the arm."""
+    cell = _free_arm()
+    samples, _ = cell.step({})
+    assert samples[0].applied.shape == (0,)
+    v1 = np.full(7, 1e-4)
+    cell.step({0: (Mode.VELOCITY, v1)})
+    samples, _ = cell.step({})                               # this cycle's command is missing
+    np.testing.assert_array_equal(samples[0].applied, v1)   # what was applied over the last cycle
+    samples, _ = cell.step({0: (Mode.VELOCITY, 2 * v1)})
+    np.testing.assert_array_equal(samples[0].applied, v1)   # the missed cycle reused v1
+    samples, _ = cell.step({0: (Mode.VELOCITY, np.full(7, 1.0))})  # a velocity jump: reflex
+    np.testing.assert_array_equal(samples[0].applied, 2 * v1)
+    samples, _ = cell.step({})
+    assert cell.status(0).code == Code.REFLEX and samples[0].applied.shape == (0,)
+
+
 def test_measured_torque_satisfies_the_discrete_dynamics() -> None:
     """tau_J of sample s+1 with Pinocchio's M, C, g at state s: M (qd_{s+1} - qd_s)/dt + C qd + g =
     tau_J + tau_ext, tau_ext = qfrc_constraint (welds): the momentum observer's assumption."""

@@ -150,6 +150,8 @@ def main(argv: list[str]) -> int:
         msg.seq = seq
         msg.team_size = team
         msg.wrenches = array.array("d", values)
+        msg.ages = array.array("d", [0.0] * team)  # team health as a robot would relay it
+        msg.health = [0] * team
         return msg
 
     def garbage(s: int) -> dict[str, int]:
