@@ -12,13 +12,13 @@ with explicit QoS, and the tick. Topics (coop_estimator.topics):
 * out: ``/robot_k/joint_command`` (one per arm sample, seq echoed), ``/robot_k/wrench_bank``
   (every tick), ``/robot_k/controller_status`` (every ``status.divisor`` ticks and on a state change).
 
-States (the controller's): WAITING until the own arm and every in-neighbour has been heard,
-RUNNING, HOLD (an in-neighbour's bank older than ``consensus.stale_timeout_s`` in control time, or
-an invalid own sample: braking to zero velocity, the reason in the status), FAULT (the bridge's
-ArmStatus reports an error). A robot notices only its own in-neighbours going silent: with a
-directed ring, the out-neighbour of a dead robot holds within the timeout while the others keep
-running on the last estimates of the dead robot's wrench (WrenchBank carries no per-entry age that
-could propagate the staleness; see the report of issue 5).
+States (the controller's): WAITING until the own arm, every in-neighbour and, through the team
+health the banks relay (``WrenchBank.ages``/``health``, coop_estimator/team_health.py), every
+teammate has been heard; RUNNING; HOLD (an in-neighbour's bank or any teammate's news older than
+``consensus.stale_timeout_s`` in control time, a teammate reporting its own inputs invalid or its
+arm in error, or an invalid own sample: braking to zero velocity, the reason in the status);
+FAULT (the bridge's ArmStatus reports an error). So on a directed ring a dead robot stops the
+whole team within the timeout, not only its out-neighbour.
 
 Inputs are checked on arrival. A bank whose sender id is unknown, is not the topic's robot or not
 an in-neighbour, whose team size or length is wrong, that holds NaN/inf, or whose stamp goes
