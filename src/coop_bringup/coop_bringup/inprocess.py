@@ -85,7 +85,7 @@ def simulate(scenario: Scenario, case: str, duration_s: float | None = None,
     gt_env = np.zeros((steps, 6))
     contact = np.zeros(steps, dtype=bool)
     t_ns = np.zeros(steps, dtype=np.int64)
-    published: dict[int, tuple[float, np.ndarray]] = {}
+    published: dict[int, tuple[float, np.ndarray, np.ndarray, np.ndarray]] = {}
     last_code = {k: "OK" for k in ids}
     faults: list[tuple[int, float, str]] = []
     first = -1.0
@@ -99,8 +99,10 @@ def simulate(scenario: Scenario, case: str, duration_s: float | None = None,
             for j in c.config.in_neighbours:
                 if j in published:
                     c.receive_bank(j, *published[j])
-            r = c.tick(ArmSample(smp.stamp_ns * 1e-9, smp.seq, smp.position, smp.velocity, smp.effort))
-            new[k] = (smp.stamp_ns * 1e-9, r.bank)
+            applied = smp.applied if smp.applied.shape == smp.position.shape else None
+            r = c.tick(ArmSample(smp.stamp_ns * 1e-9, smp.seq, smp.position, smp.velocity, smp.effort,
+                                 applied=applied))
+            new[k] = (smp.stamp_ns * 1e-9, r.bank, r.ages, r.health)
             bank[k, s] = r.bank
             command[k, s] = r.command
             qd[k, s] = smp.velocity

@@ -254,8 +254,12 @@ def replay_node(bag: str | Path, robot: int, overrides: dict[str, Any] | None = 
             for j in nbrs:
                 b = choice[j]
                 try:
+                    ages = np.frombuffer(b.msg.ages, dtype=np.float64)
+                    health = np.frombuffer(bytes(b.msg.health), dtype=np.uint8)
                     ctrl.receive_bank(j, b.stamp_ns * 1e-9,
-                                      np.frombuffer(b.msg.wrenches, dtype=np.float64).reshape(team, 6))
+                                      np.frombuffer(b.msg.wrenches, dtype=np.float64).reshape(team, 6),
+                                      ages if ages.shape == (team,) else None,
+                                      health if health.shape == (team,) else None)
                 except ConsensusInputError:
                     continue
                 merged_seq[j] = b.seq
@@ -282,13 +286,16 @@ def replay_node(bag: str | Path, robot: int, overrides: dict[str, Any] | None = 
             bad = True
         if bad:
             q_ok = q if q is not None and math.isfinite(float(q.sum())) else None
-            result = ctrl.hold("invalid arm sample", q_ok)
+            result = ctrl.hold("invalid arm sample", q_ok, t_ns * 1e-9)
         else:
             try:
+                applied = m.as_float_array(msg.applied_command, n)
+                if applied is not None and not math.isfinite(float(applied.sum())):
+                    applied = None
                 result = ctrl.tick(ArmSample(t_ns * 1e-9, msg.seq, q, qd, tau if tau is not None else np.zeros(n),
-                                             wrist, previous_command_lost=False))
+                                             wrist, previous_command_lost=False, applied=applied))
             except (CoopError, np.linalg.LinAlgError) as exc:
-                result = ctrl.hold(f"controller error: {exc}", q)
+                result = ctrl.hold(f"controller error: {exc}", q, t_ns * 1e-9)
         # 4. compare
         recorded = np.frombuffer(own.msg.wrenches, dtype=np.float64)
         produced = np.asarray(result.bank, dtype=np.float64).reshape(-1)
