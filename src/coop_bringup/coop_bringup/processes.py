@@ -249,12 +249,20 @@ class Supervisor:
     def _sweep(self, child: Child) -> None:
         """SIGKILL what is left of an exited child's process group (grandchildren), found by the
         run's marker and the group id, so that a recycled pid of a stranger is never hit."""
+        killed = []
         for pid in pids_with_marker(self.marker):
             try:
                 if os.getpgid(pid) == child.pid:
                     os.kill(pid, signal.SIGKILL)
+                    killed.append(pid)
             except (ProcessLookupError, PermissionError):
                 continue
+        deadline = time.monotonic() + 5.0  # SIGKILL is asynchronous: return once they are gone
+        while killed and time.monotonic() < deadline:
+            alive = set(pids_with_marker(self.marker))
+            killed = [pid for pid in killed if pid in alive]
+            if killed:
+                time.sleep(0.01)
 
     def kill_all(self) -> None:
         """SIGKILL every child's process group at once (last resort)."""
