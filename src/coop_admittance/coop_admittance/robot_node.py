@@ -95,6 +95,13 @@ from coop_estimator.ros_params import declare_and_read, help_text
 #: Control-path streams: reliable (lockstep must not lose a sample), deep enough for bursts.
 STREAM_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100, reliability=ReliabilityPolicy.RELIABLE,
                         durability=DurabilityPolicy.VOLATILE)
+#: Wrench banks: reliable AND transient local. A bank published before an out-neighbour's
+#: subscription matched (DDS discovery is not symmetric in time) is then still delivered at
+#: matching from the publisher's history; with volatile durability it would be lost for good and,
+#: in lockstep, the neighbour would wait for it (measured: 3 of 12 start-ups lost the first bank).
+#: Every bank publisher must offer transient local (a volatile one would not match).
+BANK_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100, reliability=ReliabilityPolicy.RELIABLE,
+                      durability=DurabilityPolicy.TRANSIENT_LOCAL)
 #: The bridge's arm status is latched (transient local): a late subscriber gets the current one.
 STATUS_IN_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1, reliability=ReliabilityPolicy.RELIABLE,
                            durability=DurabilityPolicy.TRANSIENT_LOCAL)
@@ -240,7 +247,7 @@ class RobotNode(Node):
         self.stats = LoopStats(record=bool(options.stats_file))
         # publishers, with pre-allocated messages (publish() serializes at once, so reuse is safe)
         self.cmd_pub = self.create_publisher(JointCommand, topics.joint_command(k), STREAM_QOS)
-        self.bank_pub = self.create_publisher(WrenchBank, topics.wrench_bank(k), STREAM_QOS)
+        self.bank_pub = self.create_publisher(WrenchBank, topics.wrench_bank(k), BANK_QOS)
         self.status_pub = self.create_publisher(ControllerStatus, topics.controller_status(k), STATUS_OUT_QOS)
         mode = JointCommand.MODE_POSITION if self._estun else JointCommand.MODE_VELOCITY
         self._cmd_writer = m.JointCommandWriter(topics.base_frame(k), k, mode, self.n_joints)
@@ -255,10 +262,9 @@ class RobotNode(Node):
         mf = load_message_filters(options.sync_implementation)
         self._sources = {j: mf.SimpleFilter() for j in self.in_neighbours}
         self._bank_subs = [self.create_subscription(WrenchBank, topics.wrench_bank(j),
-                                                    lambda data, j=j: self._on_bank(j, data), STREAM_QOS, raw=True)
+                                                    lambda data, j=j: self._on_bank(j, data), BANK_QOS, raw=True)
                            for j in self.in_neighbours]
         hot += self._bank_subs
-        self._out_degree = len(config.graph.out_neighbours(k))
         self._matched = False
         inputs = [self._sources[j] for j in self.in_neighbours]
         if options.sync_policy == "exact":
@@ -413,12 +419,14 @@ class RobotNode(Node):
             return False
         prev = self._prev_tick_ns
         if self._lockstep and prev is None and not self._matched:
-            # Lockstep start: a bank published before the out-neighbour's subscription matched would
-            # be lost for good (reliable delivery starts at matching), and the neighbour would then
-            # wait for it. So the first tick waits until this robot's bank is matched in both
-            # directions: every out-neighbour subscribes to it, every in-neighbour's bank is heard.
-            self._matched = (self.bank_pub.get_subscription_count() >= self._out_degree
-                             and all(sub.get_publisher_count() >= 1 for sub in self._bank_subs))
+            # Lockstep start: the first tick waits until every in-neighbour's bank publisher is
+            # matched by this robot's subscription; from then on its banks arrive, the early ones
+            # from the publisher's transient-local history (BANK_QOS). (The bank publisher's own
+            # subscription count cannot tell the out-neighbours apart from recorders and tools.)
+            # The command publisher must have matched a reader too, or the first answer is lost and
+            # the bridge counts it missed.
+            self._matched = (all(sub.get_publisher_count() >= 1 for sub in self._bank_subs)
+                             and self.cmd_pub.get_subscription_count() >= 1)
             if not self._matched and time.monotonic() - self._pending_since < START_MATCH_TIMEOUT_S:
                 return False
             self._matched = True

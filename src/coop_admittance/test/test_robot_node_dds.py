@@ -102,7 +102,8 @@ def test_lockstep_runs_are_bitwise_deterministic(ros_domain, tmp_path: Path) -> 
     assert all(len(s) == 150 for s in streams[0])
     for k in range(len(streams[0])):
         for a, b in zip(streams[0][k], streams[1][k]):
-            assert a == b, f"robot {k}: first difference at stamp {a[0]} ns: {a} != {b}"
+            assert a == b, (f"robot {k}: first difference at stamp {a[0]} ns: {a} != {b}; first banks of every "
+                            f"robot, run 0: {[st[:3] for st in streams[0]]}, run 1: {[st[:3] for st in streams[1]]}")
     assert streams[0] == streams[1]
 
 

@@ -200,35 +200,37 @@ def test_lockstep_waits_for_the_previous_banks_merges_exactly_them_and_stops_wai
         node.destroy_node()
 
 
-def test_lockstep_start_waits_until_the_bank_topics_match_both_ways(context, monkeypatch) -> None:
-    """A bank published before the out-neighbour subscribed would be lost for good: the first tick
-    waits until this robot's bank has its out-neighbour as subscriber and every in-neighbour's
-    bank topic has a publisher (or START_MATCH_TIMEOUT_S passes)."""
+def test_lockstep_start_waits_until_every_in_neighbour_bank_is_matched(context, monkeypatch) -> None:
+    """The first tick waits until this robot's subscription to every in-neighbour's bank has
+    matched a publisher (the banks are transient local: the early ones then still arrive)."""
     node = make_node(context, board_team()[1])
     node._matched = False
     try:
-        node.bank_pub.subscribers = 0
         monkeypatch.setattr(type(node._bank_subs[0]), "get_publisher_count", lambda self: 0)
         node._on_arm_state(arm(1, 0))
-        assert not node.ready_to_tick()                 # nobody listens to robot 1's bank yet
-        node.bank_pub.subscribers = 1
-        assert not node.ready_to_tick()                 # robot 0's bank publisher not seen yet
+        assert not node.ready_to_tick()                 # robot 0's bank publisher not matched yet
         monkeypatch.setattr(type(node._bank_subs[0]), "get_publisher_count", lambda self: 1)
         assert node.ready_to_tick()
         node.tick()
-        node.bank_pub.subscribers = 0                   # only the start is gated
-        node._on_arm_state(arm(1, 1))
+        monkeypatch.setattr(type(node._bank_subs[0]), "get_publisher_count", lambda self: 0)
+        node._on_arm_state(arm(1, 1))                   # only the start is gated
         node._on_bank(0, bank(0, 0))
         assert node.ready_to_tick()
     finally:
         node.destroy_node()
 
 
+def test_banks_are_offered_and_requested_transient_local() -> None:
+    from rclpy.qos import DurabilityPolicy, ReliabilityPolicy
+    assert robot_node.BANK_QOS.durability == DurabilityPolicy.TRANSIENT_LOCAL
+    assert robot_node.BANK_QOS.reliability == ReliabilityPolicy.RELIABLE
+
+
 def test_lockstep_start_gate_gives_up_after_its_timeout(context, monkeypatch) -> None:
     node = make_node(context, board_team()[1])
     node._matched = False
     try:
-        node.bank_pub.subscribers = 0
+        monkeypatch.setattr(type(node._bank_subs[0]), "get_publisher_count", lambda self: 0)
         node._on_arm_state(arm(1, 0))
         assert not node.ready_to_tick()
         node._pending_since -= robot_node.START_MATCH_TIMEOUT_S + 0.1

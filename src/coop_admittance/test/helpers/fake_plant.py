@@ -57,6 +57,8 @@ from coop_estimator.spatial import rpy_to_matrix
 STREAM = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100, reliability=ReliabilityPolicy.RELIABLE,
                     durability=DurabilityPolicy.VOLATILE)
 GARBAGE = "garbage"  #: frame id of the plant's bad banks (the nodes do not look at it; the recorder does)
+BANK = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100, reliability=ReliabilityPolicy.RELIABLE,
+                  durability=DurabilityPolicy.TRANSIENT_LOCAL)  # as the robots offer it (robot_node.BANK_QOS)
 LATCHED = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1, reliability=ReliabilityPolicy.RELIABLE,
                      durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
@@ -102,7 +104,7 @@ def main(argv: list[str]) -> int:
     node = rclpy.create_node("fake_plant")
     state_pubs = [node.create_publisher(ArmState, f"/robot_{k}/arm_state", STREAM) for k in range(n)]
     status_pubs = [node.create_publisher(ArmStatus, f"/robot_{k}/arm_status", LATCHED) for k in range(n)]
-    bank_pubs = {k: node.create_publisher(WrenchBank, f"/robot_{k}/wrench_bank", STREAM) for k in range(n)}
+    bank_pubs = {k: node.create_publisher(WrenchBank, f"/robot_{k}/wrench_bank", BANK) for k in range(n)}
     banks: list[list] = [[] for _ in range(n)]
     statuses: list[list] = [[] for _ in range(n)]
     commands: list[list] = [[] for _ in range(n)]
@@ -182,6 +184,9 @@ def main(argv: list[str]) -> int:
             node.count_subscribers(f"/robot_{j}/wrench_bank") >= c + 1 for j, c in expected.items())
         if ready:
             break
+        rclpy.spin_once(node, timeout_sec=0.05)
+    settle = time.monotonic() + 0.5  # as the bridge's start_settle_s: discovery is one-sided for a while
+    while time.monotonic() < settle:
         rclpy.spin_once(node, timeout_sec=0.05)
     for k in range(n):
         st = ArmStatus()
