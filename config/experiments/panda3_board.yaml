@@ -18,16 +18,12 @@
 #    admittance (M_i = 15 kg against a stiff grasp, plus the observer's and CLIK's lags) is unstable:
 #    internal force 170-570 N within 5 s of the internal case. 0.05 keeps it stable (1.0 N).
 #    A softer grasp also stands in for the fingertips and the flexible board of the paper.
-# 2. robots[1].base x = 1.15 m (scene: 1.3 m). Along the arc robot 1 extends: at 1.3 m its joint 2
-#    crosses 0 (q2 from -0.40 to +0.17), where joints 1 and 3 are coaxial and their counter-rotation
-#    has ~0.04 kg m^2 of inertia. The bridge integrates the joint loop's damping explicitly
-#    (D = 80 N m s/rad on joints 1-4), which is stable only while every eigenvalue of
-#    dt M(q)^-1 D is < 2: 1.28 at the start, 2.1 at t = 8 s (q2 = -0.26), 4.3 at q2 = 0. The run
-#    then oscillates at 500 Hz from t = 8 s (+-20 N in the internal forces, arms faulting later).
-#    At 1.15 m robot 1's q2 stays in [-0.95, -0.33] on the path (largest eigenvalue 1.51; joint
-#    limit margin >= 0.28 rad, >= 0.17 rad with the grasp displaced +-5 cm). Lowering D instead
-#    (D_1 = D_3 = 25, 30 or 40) destabilizes the internal admittance loop (tested), so the layout
-#    moved. (Reported to the bridge: the joint-loop damping should be integrated implicitly.)
+# 2. (robot bases as in the scene file.) An earlier bridge modelled the Panda joints without rotor
+#    inertia: its explicitly integrated joint-loop damping (D = 80 N m s/rad on joints 1-4) was then
+#    unstable near q2 = 0, where joints 1 and 3 are coaxial (largest eigenvalue of dt M^-1 D 4.3 > 2),
+#    and robot 1, whose q2 crosses 0 along the arc, had to move to x = 1.15 m. With the rotor
+#    inertia (0.1 kg m^2 per joint, motor side, excluded from tau_J; docs/bridge.md) the eigenvalue
+#    stays below 0.8 in every posture and the scene's layout runs as is.
 # 3. obstacle at (0.74, 0.623, 0.35) (scene: (0.603, 0.588, 0.35)), still touched at t = 11.0 s
 #    (geometry of the desired path: first contact 11.008 s; ground truth, positional case,
 #    lockstep: see the comparison). The old place hit the middle of the leading short edge
@@ -104,7 +100,7 @@ scene:
     model: panda
     profile: panda_fci
     base:
-      xyz: [1.15, 0.3, 0.0]                   # 2.
+      xyz: [1.3, 0.3, 0.0]                    # 2.
       rpy: [0.0, 0.0, 3.141592653589793]
     calibration_error:                        # a few mm and tenths of a degree (internal wrenches arise)
       xyz: [0.003, -0.002, 0.001]

@@ -122,27 +122,32 @@ def test_four_robot_non_ring_graph_works_by_configuration_only(ros_domain, cell:
 
 @pytest.mark.parametrize("topology", ["bidirectional_ring", "directed_ring"])
 def test_killing_a_node_drives_the_others_to_hold_within_the_timeout(ros_domain, cell: Team, topology: str) -> None:
-    """Ring of 3, plant at a fixed 200 Hz, robot 1 SIGKILLed. Bidirectional: both others hear robot 1
-    (stale in-neighbour). Directed 0 -> 1 -> 2 -> 0: robot 2 hears robot 1, robot 0 does not and
-    learns of the silence through the team health robot 2 relays (coop_estimator.team_health)."""
+    """Ring of 3 in lockstep (5 ms cycles), robot 1 SIGKILLed; the plant then stops waiting for it,
+    as the bridge stops waiting for a dead controller. Ages are control time, so the instant is
+    exact: the first tick whose age of robot 1's last bank exceeds the timeout. Bidirectional:
+    both others hear robot 1 (stale in-neighbour). Directed 0 -> 1 -> 2 -> 0: robot 2 hears it, robot
+    0 does not and learns of the silence through the team health robot 2 relays
+    (coop_estimator.team_health), at the same instant."""
     period, timeout = 0.005, 0.05
-    params = board_team(mode="realtime", **{"trajectory.type": "constant", "graph.topology": topology,
-                                            "control.period_s": period, "consensus.k0": 80.0,
-                                            "consensus.stale_timeout_s": timeout, "observer.gain": [20.0]})
+    params = board_team(**{"trajectory.type": "constant", "graph.topology": topology,
+                           "control.period_s": period, "consensus.k0": 80.0, "control.lockstep_wait_s": 0.2,
+                           "consensus.stale_timeout_s": timeout, "observer.gain": [20.0]})
     victim = None
     for p in params:
         proc = cell.start_robot(p)
         if p["robot_id"] == 1:
             victim = proc
     kill_at = 200
-    plant = cell.start_plant(plant_config(params, wrenches(3)), "--mode", "rate", "--rate-hz", "200",
-                             "--cycles", "340", "--kill", f"{victim.pid}:{kill_at}", "--timeout", "100")
+    plant = cell.start_plant(plant_config(params, wrenches(3)), "--cycles", "340",
+                             "--kill", f"{victim.pid}:{kill_at}:1", "--timeout", "100")
     assert plant.wait(timeout=110) == 0, cell.log("plant")
     victim.wait(timeout=10)
     codes = cell.stop_robots()
     assert codes["robot_0"] == 0 and codes["robot_2"] == 0
     result = cell.plant_result()
     last_bank = max(b[0] for b in result["banks"][1]) * 1e-9
+    assert abs(last_bank - (kill_at - 1) * period) < 1e-9  # it answered every cycle before the kill
+    t_holds = []
     for k in (0, 2):
         statuses = result["statuses"][k]
         running = [s for s in statuses if s[1] == STATE["RUNNING"]]
@@ -150,15 +155,17 @@ def test_killing_a_node_drives_the_others_to_hold_within_the_timeout(ros_domain,
         holds = [s for s in statuses if s[1] == STATE["HOLD"] and s[0] * 1e-9 > last_bank]
         assert holds, statuses[-3:]
         t_hold = holds[0][0] * 1e-9
-        # stale means age > timeout: the first tick after last + timeout (+ one period for the last
-        # bank that may not have reached k before the kill, one of scheduling slack)
-        assert timeout - 2 * period <= t_hold - last_bank <= timeout + 2 * period + 1e-9, (t_hold, last_bank)
+        t_holds.append(t_hold)
+        # stale means age > timeout: the control instant last + timeout (where the age equals the
+        # timeout up to the float rounding of the stamps in seconds) or the one after it
+        assert last_bank + timeout - 1e-9 <= t_hold <= last_bank + timeout + period + 1e-9, (t_hold, last_bank)
         direct = topology == "bidirectional_ring" or k == 2
         expected = "stale in-neighbours" if direct else "team: robot 1 silent"
         assert expected in holds[0][2] and "robot 1" in holds[0][2], holds[0][2]
         assert statuses[-1][1] == STATE["HOLD"] and statuses[-1][5] >= 1  # stale_events counted
         last_cmds = [c for c in result["commands"][k] if c[0] * period > t_hold + 0.4]
         assert last_cmds and np.abs(last_cmds[-1][1]).max() <= 1e-9  # braked to zero velocity
+    assert t_holds[0] == t_holds[1]  # the relayed age is control time: no extra delay per hop
 
 
 def test_each_kind_of_garbage_input_is_counted_and_ignored(ros_domain, cell: Team) -> None:

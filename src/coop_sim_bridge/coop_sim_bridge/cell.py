@@ -19,10 +19,13 @@ command for cycle c is accepted from the first step of cycle c until cycle c+1 s
 Measured joint torque (Panda ``tau_J``, ``ArmState.joint_state.effort``): the sample of state s
 carries the link-side torque that acted during the previous step, from state s-1 to s,
 
-    tau_J(s-1) = qfrc_actuator + qfrc_passive           (motor incl. gravity model, joint damping)
+    tau_J(s-1) = qfrc_actuator + qfrc_passive - armature * qacc    (motor incl. gravity model,
+                                                                     joint damping, minus the
+                                                                     rotor's reflected inertia)
 
-so that the discrete dynamics hold exactly (explicit Euler, all terms at state s-1):
-``M (qd_s - qd_{s-1}) / dt + C qd_{s-1} + g = tau_J(s-1) + tau_ext(s-1)``
+(the torque sensor sits after the motor: the rotor's inertia is on the motor side), so that the
+discrete dynamics of the LINK model hold exactly (explicit Euler, all terms at state s-1):
+``M_link (qd_s - qd_{s-1}) / dt + C qd_{s-1} + g = tau_J(s-1) + tau_ext(s-1)``
 with ``tau_ext = qfrc_constraint`` (grasp welds, joint limits): what a momentum observer needs.
 At s = 0 it is the torque holding the arm at rest. Configured Gaussian noise is added.
 
@@ -158,6 +161,7 @@ class _Arm:
                                     np.random.default_rng([seed, config.id, _FT_STREAM]))
         self.qpos, self.dofs, self.actuators = index.qpos, index.dofs, index.actuators
         self.tau_J = np.zeros(self.n)
+        self.armature = np.array(config.armature, dtype=np.float64)  # reflected rotor inertia [kg m^2]
         # Panda: a command acts in the step it answers. CSP: the drive latches the set-point at the
         # next SYNC, so the command answering cycle c acts from cycle c+1 (its slot stays open all cycle).
         self.latency = 1 if config.profile == "estun_ethercat" else 0
@@ -383,7 +387,8 @@ class CellSimulation:
         wrenches = []
         for arm in self.arms:
             dof = arm.dofs
-            arm.tau_J = d.qfrc_actuator[dof] + d.qfrc_passive[dof]
+            # link side of the joint: the motor's reflected inertia (armature) is before the sensor
+            arm.tau_J = d.qfrc_actuator[dof] + d.qfrc_passive[dof] - arm.armature * d.qacc[dof]
             if arm.ft is not None and arm.config.id in due:
                 fa, ta = arm.index.ft_force_adr, arm.index.ft_torque_adr
                 true = -np.concatenate([d.sensordata[fa:fa + 3], d.sensordata[ta:ta + 3]])  # tool on sensor

@@ -112,14 +112,17 @@ def default_gains(model: str) -> tuple[np.ndarray, np.ndarray]:
 
 
 def default_armature(model: str) -> np.ndarray:
-    """Reflected rotor inertia added to each joint [kg m^2].
+    """Reflected rotor inertia added to each joint [kg m^2] (motor side of the joint).
 
-    Panda: 0, so that MuJoCo's M(q) equals the controllers' Pinocchio M(q) (the momentum observer
-    relies on it). UR10: a stated assumption (harmonic drives of ratio ~100 give rotor inertias of
-    this order; UR publishes none); the seed-000 controllers are kinematic and do not use M(q).
+    Stated assumptions (neither Franka nor UR publish them): Panda 0.1 per joint, the order of a
+    harmonic-drive arm of this size; UR10 larger on the big joints. The motors' inertia sits before
+    the joint torque sensor, so the measured link-side torque tau_J excludes it (cell.py) and the
+    controllers' link model (Pinocchio, without armature) stays exact. It also keeps the explicit
+    integration of the joint loop's damping stable in every posture: without it, dt M^-1 D of the
+    Panda reached 4.3 (> 2) near q2 = 0, where joints 1 and 3 are coaxial.
     """
     if model == "panda":
-        return np.zeros(7)
+        return np.full(7, 0.1)
     if model == "ur10":
         return np.array([0.4, 0.4, 0.2, 0.05, 0.05, 0.05])
     raise ConfigurationError("model", model, f"one of {sorted(MODELS)}")

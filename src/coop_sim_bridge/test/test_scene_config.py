@@ -40,7 +40,7 @@ def test_defaults_of_a_minimal_scene() -> None:
     assert r.n == 7 and r.cycle_steps == 1 and r.max_consecutive_missed == 20
     assert r.tool is None and r.ft_sensor is None and r.following_error_window is None
     np.testing.assert_allclose(r.T_world_base_true, np.eye(4), atol=0)
-    np.testing.assert_allclose(r.armature, np.zeros(7), atol=0)  # the Panda must match Pinocchio's M(q)
+    np.testing.assert_allclose(r.armature, np.full(7, 0.1), atol=0)  # motor side: tau_J excludes it
 
 
 def test_estun_defaults() -> None:

@@ -26,7 +26,9 @@ Options:
                              sender id of --outsider, a robot that is not its in-neighbour; arm
                              states on the target's topic; at SEQ and SEQ+1 its samples are of the
                              wrong size and NaN)
-  --kill PID:SEQ             send SIGKILL to PID before cycle SEQ (rate mode)
+  --kill PID:SEQ[:ROBOT]     send SIGKILL to PID before cycle SEQ; in lockstep mode ROBOT (the
+                             killed robot's id) is then no longer waited for, as the bridge does
+                             not wait for an arm whose controller is gone
   --timeout S                give up after S seconds of wall time (exit 3)
 
 PLANT.json: {"period_s": dt, "robots": [{"q": [7], "base_rpy": [3], "h": [6]}, ...],
@@ -98,7 +100,9 @@ def main(argv: list[str]) -> int:
         R_base_world = rpy_to_matrix(np.array(r["base_rpy"], dtype=float)).T
         effort.append(terms.g + terms.J.T @ np.concatenate([R_base_world @ np.array(r["h"][:3]),
                                                             R_base_world @ np.array(r["h"][3:])]))
-    kill_pid, kill_at = (int(x) for x in args.kill.split(":")) if args.kill else (0, -1)
+    kill_fields = [int(x) for x in args.kill.split(":")] if args.kill else [0, -1]
+    kill_pid, kill_at = kill_fields[:2]
+    kill_robot = kill_fields[2] if len(kill_fields) > 2 else None
 
     rclpy.init()
     node = rclpy.create_node("fake_plant")
@@ -199,6 +203,8 @@ def main(argv: list[str]) -> int:
         for s in range(args.cycles):
             if s == kill_at and kill_pid:
                 os.kill(kill_pid, signal.SIGKILL)
+                if kill_robot is not None:
+                    answered[kill_robot] = 10 ** 12  # not waited for any more
             garbage_now = s == args.garbage_at
             if garbage_now:
                 expected_invalid = garbage(s)
