@@ -190,8 +190,9 @@ class ArmSample:
             arm reused the command before it (see :meth:`CooperativeController.tick`). Only used
             when ``applied`` is unknown.
         applied: (n,) the command the arm applied over the cycle that ended at this sample
-            (``ArmState.applied_command``: the Panda's dq_d, the CSP set-point in use), or
-            ``None`` / empty when the arm does not report it (before its control loop started).
+            (``ArmState.applied_command``: the Panda's dq_d, the CSP set-point in use); empty (0,)
+            when the arm applies none (its control loop has not started, or an error stopped
+            it: it is at rest); ``None`` when the arm does not report it.
     """
 
     t: float
@@ -579,6 +580,15 @@ class CooperativeController:
         """
         applied = sample.applied
         n = self.model.n
+        if applied is not None and len(applied) == 0 and self.config.hardware == "panda_fci":
+            # the arm applies nothing: its control loop has not started (no command accepted yet)
+            # or an error stopped it. It is at rest, whatever this controller sent meanwhile.
+            self._applied_prev = None
+            if np.any(self.clik.last_command):
+                self.counters["lost_commands"] += 1
+            self.clik.reset()
+            self._applied = self.clik.last_command
+            return
         if applied is not None and len(applied) == n and self.config.hardware == "panda_fci":
             v = np.array(applied, dtype=float)
             prev = self._applied_prev

@@ -501,7 +501,7 @@ class RobotNode(Node):
             result = self.controller.hold(text, q_ok, t_ns * 1e-9)
         else:
             try:
-                applied = msg.applied if msg.applied.shape == (n,) and np.isfinite(msg.applied).all() else None
+                applied = msg.applied if msg.applied.shape in ((n,), (0,)) and np.isfinite(msg.applied).all() else None
                 result = self.controller.tick(ArmSample(t_ns * 1e-9, msg.seq, q, qd,
                                                         tau if tau is not None else np.zeros(n), wrist,
                                                         previous_command_lost=self._late, applied=applied))

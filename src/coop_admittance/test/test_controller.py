@@ -250,6 +250,20 @@ def test_the_applied_command_the_arm_reports_is_where_clik_restarts() -> None:
     assert np.all(np.abs(v - sent) <= lim.acceleration * DT * (1 + 1e-9))
 
 
+def test_an_arm_that_applies_nothing_is_at_rest_and_clik_restarts_from_rest() -> None:
+    """An empty applied_command (the arm's loop is not running: not started, or an error stopped
+    it) means the arm is at rest whatever was sent: the next command is a jerk-limited step from
+    rest, not a continuation of the commands that never arrived, and the loss is counted."""
+    c = controller(0)
+    lim = c.model.limits
+    t = _accelerating(c)
+    assert np.abs(c.clik.last_command).max() > 0.0
+    c.receive_bank(2, t - DT, np.zeros((3, 6)))
+    v = c.tick(static_sample(c, t, H[0], applied=np.zeros(0))).command
+    assert c.counters["lost_commands"] == 1
+    assert np.all(np.abs(v) <= lim.jerk * DT * DT * (1 + 1e-9))
+
+
 def test_resume_after_hold_starts_from_the_last_reference_not_the_desired_one() -> None:
     c = controller(0, "full", **{"control.warmup_s": 0.01})
     h_push = np.array([0.0, 5.0, 0.0, 0.0, 0.0, 0.0])  # a steady push the external filter yields to

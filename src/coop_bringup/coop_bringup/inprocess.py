@@ -99,7 +99,7 @@ def simulate(scenario: Scenario, case: str, duration_s: float | None = None,
             for j in c.config.in_neighbours:
                 if j in published:
                     c.receive_bank(j, *published[j])
-            applied = smp.applied if smp.applied.shape == smp.position.shape else None
+            applied = smp.applied  # (n,), or (0,) while the arm applies nothing
             r = c.tick(ArmSample(smp.stamp_ns * 1e-9, smp.seq, smp.position, smp.velocity, smp.effort,
                                  applied=applied))
             new[k] = (smp.stamp_ns * 1e-9, r.bank, r.ages, r.health)

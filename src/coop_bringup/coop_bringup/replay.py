@@ -289,7 +289,8 @@ def replay_node(bag: str | Path, robot: int, overrides: dict[str, Any] | None = 
             result = ctrl.hold("invalid arm sample", q_ok, t_ns * 1e-9)
         else:
             try:
-                applied = m.as_float_array(msg.applied_command, n)
+                applied = (np.zeros(0) if len(msg.applied_command) == 0
+                           else m.as_float_array(msg.applied_command, n))
                 if applied is not None and not math.isfinite(float(applied.sum())):
                     applied = None
                 result = ctrl.tick(ArmSample(t_ns * 1e-9, msg.seq, q, qd, tau if tau is not None else np.zeros(n),

@@ -177,7 +177,7 @@ class BagReader:
         wanted = None if topics is None else self.check_topics(topics)
         for reader in self._readers:
             for _schema, channel, message in reader.iter_messages(
-                    topics=wanted, start_time=start_ns, end_time=end_ns, log_time_order=True):
+                    topics=wanted, starting_at=start_ns, ending_before=end_ns, log_time_order=True):
                 yield RawMessage(channel.topic, message.data, message.log_time, message.publish_time,
                                  message.sequence)
 
@@ -275,7 +275,7 @@ class BagReader:
                     yield ids[cid], log_time, pub_time, data
             else:
                 for _schema, channel, message in reader.iter_messages(
-                        topics=list(set(ids.values())), start_time=start_ns, end_time=end_ns, log_time_order=True):
+                        topics=list(set(ids.values())), starting_at=start_ns, ending_before=end_ns, log_time_order=True):
                     yield channel.topic, message.log_time, message.publish_time, message.data
 
     # ------------------------------------------------------------------ closing
