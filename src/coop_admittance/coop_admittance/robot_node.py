@@ -79,7 +79,6 @@ from coop_msgs.msg import ArmState, ArmStatus, ControllerStatus, JointCommand, W
 from geometry_msgs.msg import WrenchStamped
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
 
 from coop_admittance import messages as m
@@ -90,23 +89,8 @@ from coop_estimator.consensus import ConsensusInputError
 from coop_estimator.errors import ConfigurationError, CoopError
 from coop_estimator.hot_loop import HotLoop
 from coop_estimator.message_filters import load_message_filters
+from coop_estimator.qos import BANK_QOS, LATCHED_QOS, STREAM_QOS
 from coop_estimator.ros_params import declare_and_read, help_text
-
-#: Control-path streams: reliable (lockstep must not lose a sample), deep enough for bursts.
-STREAM_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100, reliability=ReliabilityPolicy.RELIABLE,
-                        durability=DurabilityPolicy.VOLATILE)
-#: Wrench banks: reliable AND transient local. A bank published before an out-neighbour's
-#: subscription matched (DDS discovery is not symmetric in time) is then still delivered at
-#: matching from the publisher's history; with volatile durability it would be lost for good and,
-#: in lockstep, the neighbour would wait for it (measured: 3 of 12 start-ups lost the first bank).
-#: Every bank publisher must offer transient local (a volatile one would not match).
-BANK_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100, reliability=ReliabilityPolicy.RELIABLE,
-                      durability=DurabilityPolicy.TRANSIENT_LOCAL)
-#: The bridge's arm status is latched (transient local): a late subscriber gets the current one.
-STATUS_IN_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1, reliability=ReliabilityPolicy.RELIABLE,
-                           durability=DurabilityPolicy.TRANSIENT_LOCAL)
-STATUS_OUT_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100, reliability=ReliabilityPolicy.RELIABLE,
-                            durability=DurabilityPolicy.VOLATILE)
 
 SUMMARY = ("One robot of a cooperative team (seed 001): momentum observer / wrist F/T, consensus bank "
            "over the in-neighbours, external and internal admittance, CLIK; joint commands to its arm.")
@@ -248,7 +232,7 @@ class RobotNode(Node):
         # publishers, with pre-allocated messages (publish() serializes at once, so reuse is safe)
         self.cmd_pub = self.create_publisher(JointCommand, topics.joint_command(k), STREAM_QOS)
         self.bank_pub = self.create_publisher(WrenchBank, topics.wrench_bank(k), BANK_QOS)
-        self.status_pub = self.create_publisher(ControllerStatus, topics.controller_status(k), STATUS_OUT_QOS)
+        self.status_pub = self.create_publisher(ControllerStatus, topics.controller_status(k), STREAM_QOS)
         mode = JointCommand.MODE_POSITION if self._estun else JointCommand.MODE_VELOCITY
         self._cmd_writer = m.JointCommandWriter(topics.base_frame(k), k, mode, self.n_joints)
         self._bank_writer = m.WrenchBankWriter(topics.WORLD_FRAME, k, self.team)
@@ -256,7 +240,7 @@ class RobotNode(Node):
         self._arm_sub = self.create_subscription(ArmState, topics.arm_state(k), self._on_arm_state, STREAM_QOS,
                                                  raw=True)
         hot = [self._arm_sub,
-               self.create_subscription(ArmStatus, topics.arm_status(k), self._on_arm_status, STATUS_IN_QOS)]
+               self.create_subscription(ArmStatus, topics.arm_status(k), self._on_arm_status, LATCHED_QOS)]
         if self._estun:
             hot.append(self.create_subscription(WrenchStamped, topics.wrist_wrench(k), self._on_wrist, STREAM_QOS))
         mf = load_message_filters(options.sync_implementation)

@@ -37,12 +37,12 @@ from coop_msgs.msg import ArmState, ArmStatus, GroundTruth, JointCommand
 from coop_msgs.srv import ResetArm
 from geometry_msgs.msg import WrenchStamped
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
 from rosgraph_msgs.msg import Clock
 
 from coop_estimator import topics
 from coop_estimator.errors import CoopError
+from coop_estimator.qos import CLOCK_QOS, GROUND_TRUTH_QOS, LATCHED_QOS, STREAM_QOS
 from coop_estimator.ros_params import declare_and_read, help_text
 from coop_sim_bridge import messages as M
 from coop_sim_bridge.cell import ArmSample, CellSimulation, StepOutput
@@ -80,18 +80,6 @@ class _Pacing:
                 "worst_periods": [[int(i), float(dt[i])] for i in np.argsort(dt)[-5:][::-1]]}
 
 
-#: arm states, commands, F/T: reliable (a lockstep run must not lose a sample), 100 deep
-STREAM_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100, reliability=ReliabilityPolicy.RELIABLE,
-                        durability=DurabilityPolicy.VOLATILE)
-#: arm status: the last one is delivered to late subscribers
-LATCHED_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1, reliability=ReliabilityPolicy.RELIABLE,
-                         durability=DurabilityPolicy.TRANSIENT_LOCAL)
-#: /clock: rclpy's time source subscribes best effort, depth 1 (a reliable writer matches it)
-CLOCK_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1, reliability=ReliabilityPolicy.RELIABLE,
-                       durability=DurabilityPolicy.VOLATILE)
-#: ground truth: reliable and deep, for the recorder
-GROUND_TRUTH_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000, reliability=ReliabilityPolicy.RELIABLE,
-                              durability=DurabilityPolicy.VOLATILE)
 
 
 class BridgeNode(Node):

@@ -51,18 +51,13 @@ import numpy as np
 import rclpy
 from builtin_interfaces.msg import Time
 from coop_msgs.msg import ArmState, ArmStatus, ControllerStatus, JointCommand, WrenchBank
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
+from coop_estimator.qos import BANK_QOS, LATCHED_QOS, STREAM_QOS
 from coop_estimator.robot_model import RobotModel
 from coop_estimator.spatial import rpy_to_matrix
 
-STREAM = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100, reliability=ReliabilityPolicy.RELIABLE,
-                    durability=DurabilityPolicy.VOLATILE)
 GARBAGE = "garbage"  #: frame id of the plant's bad banks (the nodes do not look at it; the recorder does)
-BANK = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100, reliability=ReliabilityPolicy.RELIABLE,
-                  durability=DurabilityPolicy.TRANSIENT_LOCAL)  # as the robots offer it (robot_node.BANK_QOS)
-LATCHED = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1, reliability=ReliabilityPolicy.RELIABLE,
-                     durability=DurabilityPolicy.TRANSIENT_LOCAL)
+STREAM, BANK, LATCHED = STREAM_QOS, BANK_QOS, LATCHED_QOS  # as the cell offers them
 
 
 def _stamp(ns: int) -> Time:

@@ -34,13 +34,12 @@ import rclpy
 from coop_msgs.msg import ArmState, ArmStatus, GroundTruth, JointCommand
 from coop_msgs.srv import ResetArm
 from geometry_msgs.msg import WrenchStamped
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 
-STREAM = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100, reliability=ReliabilityPolicy.RELIABLE,
-                    durability=DurabilityPolicy.VOLATILE)
-LATCHED = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1, reliability=ReliabilityPolicy.RELIABLE,
-                     durability=DurabilityPolicy.TRANSIENT_LOCAL)
+from coop_estimator.qos import LATCHED_QOS, STREAM_QOS
+
+STREAM, LATCHED = STREAM_QOS, LATCHED_QOS  # as the bridge offers them
 
 
 def _doubles(values: list[float]) -> array.array:
