@@ -67,11 +67,10 @@ from __future__ import annotations
 import gc
 import json
 import math
-import signal
 import sys
 import time
 from pathlib import Path
-from typing import Any
+from typing import Any, Callable
 
 import numpy as np
 import rclpy
@@ -89,6 +88,7 @@ from coop_estimator.consensus import ConsensusInputError
 from coop_estimator.errors import ConfigurationError, CoopError
 from coop_estimator.hot_loop import HotLoop
 from coop_estimator.message_filters import load_message_filters
+from coop_estimator.node_cli import StopRequest, wants_help
 from coop_estimator.qos import BANK_QOS, LATCHED_QOS, STREAM_QOS
 from coop_estimator.ros_params import declare_and_read, help_text
 
@@ -597,11 +597,11 @@ class RobotNode(Node):
         return s
 
     # ----------------------------------------------------------------------------- loop
-    def spin(self, stop: list[bool]) -> None:
-        """Serve the node until ``stop[0]`` is set or the context shuts down."""
+    def spin(self, stop: Callable[[], bool]) -> None:
+        """Serve the node until ``stop()`` is True (a :class:`StopRequest`) or the context shuts down."""
         pc = time.perf_counter
         stats = self.stats
-        while not stop[0] and self.context.ok():
+        while not stop() and self.context.ok():
             if self._pending is None:
                 timeout = _IDLE_WAIT_S
             elif self._lockstep and not self._matched:  # start: waiting for the bank topics to match
@@ -642,17 +642,10 @@ class RobotNode(Node):
 
 def main(argv: list[str] | None = None) -> int:
     argv = list(sys.argv if argv is None else argv)
-    user_args = argv[1:argv.index("--ros-args")] if "--ros-args" in argv else argv[1:]
-    if "-h" in user_args or "--help" in user_args:
+    if wants_help(argv):
         sys.stdout.write(help_text("coop_admittance robot_node", SUMMARY, SPECS))
         return 0
-    stop = [False]
-
-    def _request_stop(signum: int, frame: Any) -> None:
-        stop[0] = True
-
-    signal.signal(signal.SIGINT, _request_stop)
-    signal.signal(signal.SIGTERM, _request_stop)
+    stop = StopRequest()
     rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
     node = None
     code = 0

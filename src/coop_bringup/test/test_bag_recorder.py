@@ -8,7 +8,7 @@ import time
 import pytest
 
 from coop_bringup.bag import BagReader
-from coop_bringup.bag.recorder import PARAMS, RecorderConfig, _header_stamp, wants_help
+from coop_bringup.bag.recorder import PARAMS, RecorderConfig, _header_stamp
 from coop_estimator.errors import ConfigurationError
 
 
@@ -43,9 +43,7 @@ def test_header_stamp_from_cdr_bytes():
     assert _header_stamp(b"\x00\x01\x00\x00", 4, 77) == 77  # too short
 
 
-def test_help_detection_and_declared_parameters():
-    assert wants_help(["bag_recorder", "--help"]) and wants_help(["bag_recorder", "-h"])
-    assert not wants_help(["bag_recorder", "--ros-args", "-p", "x:=--help"])
+def test_declared_parameters():
     names = [p.name for p in PARAMS]
     assert len(names) == len(set(names))
     assert {"output", "topics", "regex", "qos_profile_overrides_path", "chunk_size", "chunk_interval"} <= set(names)

@@ -24,7 +24,6 @@ from __future__ import annotations
 
 import gc
 import json
-import signal
 import sys
 import time
 from collections import Counter
@@ -42,6 +41,7 @@ from rosgraph_msgs.msg import Clock
 
 from coop_estimator import topics
 from coop_estimator.errors import CoopError
+from coop_estimator.node_cli import StopRequest, wants_help
 from coop_estimator.qos import CLOCK_QOS, GROUND_TRUTH_QOS, LATCHED_QOS, STREAM_QOS
 from coop_estimator.ros_params import declare_and_read, help_text
 from coop_sim_bridge import messages as M
@@ -189,7 +189,7 @@ class BridgeNode(Node):
     def _wait_for_peers(self) -> None:
         deadline = time.monotonic() + self.p["start_timeout_s"]
         next_clock = 0.0
-        while not self._stop["flag"]:
+        while not self._stop():
             missing = self._unmatched()
             now = time.monotonic()
             if not missing or now >= deadline:
@@ -198,7 +198,7 @@ class BridgeNode(Node):
                                               f"{self.p['start_timeout_s']} s; starting without them")
                 else:  # matched here; let the other side's discovery of the bridge finish too
                     settle = now + self.p["start_settle_s"]
-                    while not self._stop["flag"] and time.monotonic() < settle:
+                    while not self._stop() and time.monotonic() < settle:
                         self._clock_pub.publish(M.clock_msg(self.cell.time_ns))
                         self._spin(min(_START_CLOCK_PERIOD, settle - time.monotonic()))
                 return
@@ -209,7 +209,7 @@ class BridgeNode(Node):
 
     def _done(self) -> bool:
         limit = self.p["duration_s"]
-        return self._stop["flag"] or (limit > 0 and self.cell.time_ns * 1e-9 >= limit - 1e-12)
+        return self._stop() or (limit > 0 and self.cell.time_ns * 1e-9 >= limit - 1e-12)
 
     def run(self) -> None:
         for k in range(len(self.cell.arms)):
@@ -236,7 +236,7 @@ class BridgeNode(Node):
             self.pacing.publish_times.append(t_pub)
             while True:
                 pending = [k for k in cell.waiting_for() if subs[k].get_publisher_count() > 0]
-                if not pending or self._stop["flag"]:
+                if not pending or self._stop():
                     break
                 remaining = timeout - (time.monotonic() - t_pub)
                 if remaining <= 0.0:
@@ -273,7 +273,7 @@ class BridgeNode(Node):
             step = cell.step_index
             self._publish_states(cell.begin_step())
             deadline = max(next_pub + period, now + _MIN_WINDOW * period)
-            while cell.waiting_for() and not self._stop["flag"]:
+            while cell.waiting_for() and not self._stop():
                 remaining = deadline - time.monotonic()
                 if remaining <= 0.0:
                     break
@@ -314,18 +314,10 @@ class BridgeNode(Node):
 def main(argv: list[str] | None = None) -> int:
     """Entry point (console script ``bridge_node``)."""
     argv = list(sys.argv if argv is None else argv)
-    user_args = argv[1:argv.index("--ros-args")] if "--ros-args" in argv else argv[1:]
-    if "-h" in user_args or "--help" in user_args:
+    if wants_help(argv):
         print(help_text("coop_sim_bridge bridge_node", SUMMARY, PARAMS), end="")
         return 0
-    stop = {"flag": False}
-
-    def _on_signal(signum: int, _frame: object) -> None:
-        stop["flag"] = True
-
-    signal.signal(signal.SIGINT, _on_signal)
-    signal.signal(signal.SIGTERM, _on_signal)
-
+    stop = StopRequest()
     rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
     node = None
     try:

@@ -19,12 +19,12 @@ Exit codes: 0 success (also a play stopped by Ctrl-C), 1 a bad bag or argument, 
 from __future__ import annotations
 
 import argparse
-import signal
 import sys
 import time
-from typing import Any, Sequence
+from typing import Sequence
 
 from coop_estimator.errors import ConfigurationError
+from coop_estimator.node_cli import StopRequest
 
 from .metadata import BagMetadata
 
@@ -102,17 +102,8 @@ def cmd_play(ns: argparse.Namespace) -> int:
                           start_offset_s=ns.start_offset, delay_s=ns.delay,
                           wait_for_subscribers_s=ns.wait_for_subscribers, queue_depth=ns.queue_depth,
                           qos_overrides=overrides)
-    stop = {"flag": False}
-
-    def on_signal(signum: int, _frame: Any) -> None:
-        stop["flag"] = True
-
-    old = {s: signal.signal(s, on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
-    try:
-        result = play_bag(ns.bag, options, lambda: stop["flag"], ns.ros_args)
-    finally:
-        for s, handler in old.items():
-            signal.signal(s, handler)
+    with StopRequest() as stop:
+        result = play_bag(ns.bag, options, stop, ns.ros_args)
     state = "stopped" if result.stopped else "done"
     print(f"{state}: published {result.total} messages"
           + (f", {result.clock_messages} /clock messages" if options.clock_hz else ""), file=sys.stderr)

@@ -15,10 +15,11 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import signal
 import sys
 import time
 from typing import Any, Sequence
+
+from coop_estimator.node_cli import StopRequest
 
 from ..msgtools import import_type
 
@@ -82,9 +83,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
     from rclpy.signals import SignalHandlerOptions
 
-    stop = {"flag": False}
-    for s in (signal.SIGINT, signal.SIGTERM):
-        signal.signal(s, lambda *_: stop.update(flag=True))
+    stop = StopRequest()
     rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
     node = rclpy.create_node("bag_loadgen", start_parameter_services=False)
     qos = QoSProfile(depth=ns.depth,
@@ -93,7 +92,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     names = [f"{ns.prefix}/t{k}" for k in range(ns.topics)]
     pubs = [node.create_publisher(import_type(kind_of(k)), names[k], qos) for k in range(ns.topics)]
     deadline = time.monotonic() + ns.wait_subscribers
-    while ns.wait_subscribers > 0 and time.monotonic() < deadline and not stop["flag"]:
+    while ns.wait_subscribers > 0 and time.monotonic() < deadline and not stop():
         if all(p.get_subscription_count() > 0 for p in pubs):
             break
         time.sleep(0.02)
@@ -104,7 +103,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     cpu0 = time.process_time()
     start = time.monotonic()
     first_ns = time.time_ns()
-    while not stop["flag"]:
+    while not stop():
         elapsed = time.monotonic() - start
         if ns.duration > 0 and elapsed >= ns.duration:
             break

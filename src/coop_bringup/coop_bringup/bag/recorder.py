@@ -32,7 +32,6 @@ Design (rosbag2's recorder, made to keep up in Python on two cores):
 from __future__ import annotations
 
 import re
-import signal
 import struct
 import sys
 import time
@@ -41,6 +40,7 @@ from pathlib import Path
 from typing import Any, Callable, Sequence
 
 from coop_estimator.errors import ConfigurationError
+from coop_estimator.node_cli import StopRequest, wants_help
 from coop_estimator.ros_params import ParamSpec, declare_and_read, help_text
 
 from .mcap_writer import DEFAULT_CHUNK_SIZE
@@ -328,16 +328,6 @@ def _header_stamp(data: bytes, offset: int, fallback: int) -> int:
     return sec * 1_000_000_000 + nanosec
 
 
-def wants_help(argv: Sequence[str]) -> bool:
-    """``-h`` / ``--help`` before any ``--ros-args``."""
-    for arg in argv[1:]:
-        if arg == "--ros-args":
-            return False
-        if arg in ("-h", "--help"):
-            return True
-    return False
-
-
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of ``bag_recorder``; returns the exit code (0 after a clean stop)."""
     argv = list(sys.argv if argv is None else argv)
@@ -353,13 +343,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"{NODE_NAME}: unexpected arguments {extra}; parameters go after --ros-args (see --help)",
               file=sys.stderr)
         return 2
-    stop = {"flag": False}
-
-    def on_signal(signum: int, _frame: Any) -> None:
-        stop["flag"] = True
-
-    signal.signal(signal.SIGINT, on_signal)
-    signal.signal(signal.SIGTERM, on_signal)
+    stop = StopRequest()
     rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
     node = None
     try:
@@ -372,7 +356,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             return 2
         node.get_logger().info(f"Recording into {config.output}")
         try:
-            recorder.run(lambda: stop["flag"])
+            recorder.run(stop)
         except BaseException:
             recorder.abort()
             raise

@@ -1,0 +1,59 @@
+"""Command-line plumbing shared by the coop executables (robot node, bridge node, bag tools).
+
+* :func:`wants_help`: ``-h`` / ``--help`` among the node's own arguments (before ``--ros-args``),
+  so that ``ros2 run <pkg> <exe> --help`` prints the parameters without starting ROS.
+* :class:`StopRequest`: SIGINT and SIGTERM set a flag that the node's loop polls, instead of
+  rclpy's default handlers raising inside whatever callback runs at that moment. The loop then
+  ends at a cycle boundary and the node always runs its shutdown path (stats written, bag closed,
+  arms left at rest), which is what the orchestrator's SIGINT-then-SIGTERM stop relies on. Use it
+  with ``rclpy.init(..., signal_handler_options=SignalHandlerOptions.NO)``.
+"""
+
+from __future__ import annotations
+
+import signal
+from typing import Any, Sequence
+
+
+def wants_help(argv: Sequence[str]) -> bool:
+    """``-h`` / ``--help`` in ``argv[1:]`` before any ``--ros-args`` (``argv[0]`` is the program)."""
+    for arg in argv[1:]:
+        if arg == "--ros-args":
+            return False
+        if arg in ("-h", "--help"):
+            return True
+    return False
+
+
+class StopRequest:
+    """A flag raised by SIGINT / SIGTERM (module docstring); ``stop()`` is True once one arrived.
+
+    The handlers are installed at construction. As a context manager it restores the previous
+    handlers on exit (for a command that runs inside a longer-lived process, e.g. ``coop-bag play``
+    called from Python).
+    """
+
+    SIGNALS = (signal.SIGINT, signal.SIGTERM)
+
+    def __init__(self) -> None:
+        self.requested = False
+        self.signum: int | None = None
+        self._previous = {s: signal.signal(s, self._on_signal) for s in self.SIGNALS}
+
+    def _on_signal(self, signum: int, _frame: Any) -> None:
+        self.requested = True
+        self.signum = self.signum or signum
+
+    def __call__(self) -> bool:
+        return self.requested
+
+    def restore(self) -> None:
+        """Put back the handlers that were there before."""
+        for s, handler in self._previous.items():
+            signal.signal(s, handler)
+
+    def __enter__(self) -> "StopRequest":
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.restore()
