@@ -38,6 +38,15 @@ def _mark_contact(ax: plt.Axes, t_contact: float | None, label: bool = False) ->
     ax.axvline(t_contact, color="k", linestyle=":", linewidth=1.0, label="contact" if label else None)
 
 
+def _save(fig: plt.Figure, suptitle: str, path: Path) -> Path:
+    """Title, lay out, write ``path`` (PNG at DPI) and free the figure."""
+    fig.suptitle(suptitle, fontsize=10)
+    fig.tight_layout()
+    fig.savefig(path, dpi=DPI)
+    plt.close(fig)
+    return path
+
+
 def _finish(ax: plt.Axes, ylabel: str, xlabel: bool = True) -> None:
     ax.set_ylabel(ylabel)
     ax.grid(True, alpha=0.3)
@@ -80,11 +89,7 @@ def estimation_figure(data: RunData, d: Derived, path: Path) -> Path:
                     ha="right", va="top", fontsize=7, color="0.3")
         _finish(ax, "|^i h_k - h_k| / |h_k| [%]", xlabel=row == data.n - 1)
         ax.legend(fontsize=7, loc="upper left")
-    fig.suptitle("Wrench estimation errors (Fig. 3)\n" + _title(data), fontsize=10)
-    fig.tight_layout()
-    fig.savefig(path, dpi=DPI)
-    plt.close(fig)
-    return path
+    return _save(fig, "Wrench estimation errors (Fig. 3)\n" + _title(data), path)
 
 
 def wrench_figure(data: RunData, d: Derived, path: Path) -> Path:
@@ -104,11 +109,7 @@ def wrench_figure(data: RunData, d: Derived, path: Path) -> Path:
             _finish(ax, f"[{unit}]", xlabel=row == rows - 1)
             if row == 0:
                 ax.legend(fontsize=7, ncol=4, loc="upper left")
-    fig.suptitle("External and internal wrenches, ground truth (Figs. 4/6/8/10)\n" + _title(data), fontsize=10)
-    fig.tight_layout()
-    fig.savefig(path, dpi=DPI)
-    plt.close(fig)
-    return path
+    return _save(fig, "External and internal wrenches, ground truth (Figs. 4/6/8/10)\n" + _title(data), path)
 
 
 def tracking_figure(data: RunData, d: Derived, path: Path) -> Path:
@@ -124,11 +125,7 @@ def tracking_figure(data: RunData, d: Derived, path: Path) -> Path:
         _mark_contact(ax, d.t_contact, label=True)
         _finish(ax, label)
         ax.legend(fontsize=7, loc="upper left")
-    fig.suptitle("Object tracking errors (Figs. 5/7/9/11)\n" + _title(data), fontsize=10)
-    fig.tight_layout()
-    fig.savefig(path, dpi=DPI)
-    plt.close(fig)
-    return path
+    return _save(fig, "Object tracking errors (Figs. 5/7/9/11)\n" + _title(data), path)
 
 
 def measurement_figure(data: RunData, d: Derived, path: Path) -> Path:
@@ -140,11 +137,7 @@ def measurement_figure(data: RunData, d: Derived, path: Path) -> Path:
     ax.set_ylim(bottom=0.0)
     _finish(ax, "|h_k - h_k,true| / |h_k,true| [%]")
     ax.legend(fontsize=7, loc="upper left")
-    fig.suptitle("Own wrench measurement (momentum observer) vs ground truth\n" + _title(data), fontsize=10)
-    fig.tight_layout()
-    fig.savefig(path, dpi=DPI)
-    plt.close(fig)
-    return path
+    return _save(fig, "Own wrench measurement (momentum observer) vs ground truth\n" + _title(data), path)
 
 
 def case_figures(data: RunData, out: Path, derived: Derived | None = None) -> list[Path]:
@@ -218,12 +211,7 @@ def compare_figures(series: Mapping[str, Mapping[str, np.ndarray]], out: Path, t
                 ax.axhline(5.0, color="tab:red", linestyle="--", linewidth=0.9, label="5 % (seed 001)")
             _finish(ax, label, xlabel=row == len(panels) - 1)
             ax.legend(fontsize=7, loc="upper left", ncol=4)
-        fig.suptitle(f"{suptitle}\n{title} (dotted: first contact of each case)", fontsize=10)
-        fig.tight_layout()
-        path = out / f"{name}.png"
-        fig.savefig(path, dpi=DPI)
-        plt.close(fig)
-        paths.append(path)
+        paths.append(_save(fig, f"{suptitle}\n{title} (dotted: first contact of each case)", out / f"{name}.png"))
 
     overlay("compare_external", [("f_env", "|f_env| [N]", 1.0), ("m_env", "|mu_env| [N m]", 1.0)],
             "External (environment) wrench on the object, ground truth")
