@@ -28,7 +28,7 @@ import sys
 import time
 from collections import Counter
 from pathlib import Path
-from typing import Any
+from typing import Any, Callable
 
 import numpy as np
 import rclpy
@@ -85,7 +85,7 @@ class _Pacing:
 class BridgeNode(Node):
     """The bridge node (see the module docstring)."""
 
-    def __init__(self, stop: dict[str, bool]) -> None:
+    def __init__(self, stop: Callable[[], bool]) -> None:
         super().__init__("bridge", start_parameter_services=False)
         self._stop = stop
         self.p = declare_and_read(self, PARAMS)
