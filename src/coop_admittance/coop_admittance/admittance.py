@@ -224,11 +224,19 @@ def _dt(dt: object) -> float:
     return out
 
 
-def _raise_first_non_finite(named: dict[str, object]) -> None:
-    for name, value in named.items():
+def _raise_first_non_finite(names: tuple[str, ...], values: tuple[object, ...]) -> None:
+    """Raise naming the first input (``names[k]`` for ``values[k]``) with a NaN or inf entry."""
+    for name, value in zip(names, values):
         if value is not None and not np.isfinite(np.asarray(value, dtype=float)).all():
             raise ConfigurationError(name, value, "finite entries (no NaN or inf)")
     raise ConfigurationError("filter state", "non-finite result", "finite inputs and state")
+
+
+def _read_only_motion(x: list[float], xd: list[float], xdd: list[float]) -> Motion:
+    """The public form of a filter's output: three read-only rows of one new (3, 6) array."""
+    out = np.array([x, xd, xdd])
+    out.setflags(write=False)
+    return Motion(out[0], out[1], out[2])
 
 
 def _solve3(S: list[float], b: list[float]) -> tuple[float, float, float]:
@@ -302,6 +310,13 @@ class _AdmittanceFilter:
         return np.full(6, np.nan) if self._x is None else np.array(self._x)
 
     @property
+    def reference_floats(self) -> list[float] | None:
+        """x of the last step or reset as six floats, world (:attr:`reference_pose` without the
+        copy, for the per-cycle path: the filter's own list, not to be modified), ``None`` after a
+        reset without x0."""
+        return self._x
+
+    @property
     def enabled(self) -> bool:
         """Whether the filter acts (False: pass-through)."""
         return self._enabled
@@ -340,18 +355,17 @@ class _AdmittanceFilter:
                     self._e[i] = self._ed[i] = 0.0
         self._first = False
 
-    def _pass_through(self, x_d: list[float], xd_d: list[float], xdd_d: list[float]) -> Motion:
-        out = np.array([x_d, xd_d, xdd_d])
-        if not math.isfinite(float(out.sum())):
-            _raise_first_non_finite({"x_d": x_d, "x_d_dot": xd_d, "x_d_ddot": xdd_d})
-        out.setflags(write=False)
+    def _pass_through(self, x_d: list[float], xd_d: list[float],
+                      xdd_d: list[float]) -> tuple[list[float], list[float], list[float]]:
+        if not math.isfinite(float(np.array([x_d, xd_d, xdd_d]).sum())):
+            _raise_first_non_finite(("x_d", "x_d_dot", "x_d_ddot"), (x_d, xd_d, xdd_d))
         self._x, self._xd, self._xdd = list(x_d), list(xd_d), list(xdd_d)
         self._e, self._ed = [0.0] * 6, [0.0] * 6
         self._last_u = [0.0] * 6
         self._first = False  # the reference is defined (= desired): enabling later is bumpless
-        return Motion(out[0], out[1], out[2])
+        return x_d, xd_d, xdd_d
 
-    def _rhs(self, u: list[float], dt: float, named: dict[str, object]) -> list[float]:
+    def _rhs(self, u: list[float], dt: float, names: tuple[str, ...], inputs: tuple[object, ...]) -> list[float]:
         """u + f_law - D e'_{k-1} - K (e_{k-1} + dt e'_{k-1}); refreshes the dt-dependent diagonals."""
         if dt != self._dt_cached:
             self._dt_cached = dt
@@ -360,13 +374,14 @@ class _AdmittanceFilter:
         rhs = [ui - dk * ed - k * e for ui, dk, ed, k, e in zip(u, self._dk, self._ed, self._Kl, self._e)]
         if not self._constant_law:
             if not all(math.isfinite(v) for v in u):  # keep the law's memory clean
-                _raise_first_non_finite(named)
+                _raise_first_non_finite(names, inputs)
             extra = self._law.extra_force(np.array(u), self._D, dt).tolist()
             rhs = [r + f for r, f in zip(rhs, extra)]
         return rhs
 
     def _finish(self, x_d: list[float], xd_d: list[float], xdd_d: list[float], edd: list[float],
-                u: list[float], dt: float, named: dict[str, object]) -> Motion:
+                u: list[float], dt: float, names: tuple[str, ...],
+                inputs: tuple[object, ...]) -> tuple[list[float], list[float], list[float]]:
         """e'_k = e'_{k-1} + dt e''_k, e_k = e_{k-1} + dt e'_k (backward Euler); x_r = x_d - e."""
         ed = [a + dt * b for a, b in zip(self._ed, edd)]
         e = [a + dt * b for a, b in zip(self._e, ed)]
@@ -374,12 +389,10 @@ class _AdmittanceFilter:
         xd = [a - b for a, b in zip(xd_d, ed)]
         xdd = [a - b for a, b in zip(xdd_d, edd)]
         if not math.isfinite(sum(x) + sum(xd) + sum(xdd)):  # NaN/inf inputs end up here; state untouched
-            _raise_first_non_finite(named)
+            _raise_first_non_finite(names, inputs)
         self._e, self._ed, self._last_u = e, ed, u
         self._x, self._xd, self._xdd = x, xd, xdd
-        out = np.array([x, xd, xdd])
-        out.setflags(write=False)
-        return Motion(out[0], out[1], out[2])
+        return x, xd, xdd
 
     def _dead_zone(self, w: list[float]) -> list[float]:
         return dead_zone_floats(w, self._deltal) if self._use_dz else w
@@ -432,6 +445,31 @@ class ExternalAdmittance(_AdmittanceFilter):
         h = _in6("h_o", h_o)
         dt = _dt(dt)
         hd = None if h_env_d is None else _in6("h_env_d", h_env_d)
+        return _read_only_motion(*self.step_floats(xl, xdl, xddl, h, dt, hd,
+                                                   (x_d, x_d_dot, x_d_ddot, h_o, h_env_d)))
+
+    _INPUTS = ("x_d", "x_d_dot", "x_d_ddot", "h_o", "h_env_d")
+
+    def step_floats(self, x_d: list[float], x_d_dot: list[float], x_d_ddot: list[float], h_o: list[float],
+                    dt: float, h_env_d: list[float] | None = None,
+                    inputs: tuple[object, ...] | None = None) -> tuple[list[float], list[float], list[float]]:
+        """:meth:`step` on Python floats: the controller's per-cycle path (the same operations).
+
+        The inputs are already six floats each and ``dt`` a float > 0 (not re-validated: the
+        caller converted them, e.g. with ``ndarray.tolist()``); finiteness is checked on the
+        outputs as in :meth:`step`. ``inputs``: the caller's original arguments, for the message
+        naming a non-finite one (default: the lists themselves).
+
+        Returns:
+            (x_or, x_or', x_or'') as lists of six floats, world (not to be modified: the filter
+            keeps them as its state).
+
+        Raises:
+            ConfigurationError: non-finite entry (the state is unchanged).
+        """
+        xl, xdl, xddl, h, hd = x_d, x_d_dot, x_d_ddot, h_o, h_env_d
+        if inputs is None:
+            inputs = (x_d, x_d_dot, x_d_ddot, h_o, h_env_d)
         if not self._enabled:
             return self._pass_through(xl, xdl, xddl)
         if self._first:
@@ -451,8 +489,7 @@ class ExternalAdmittance(_AdmittanceFilter):
                      gamma[3] - (cy * cp * hd[3] + sy * cp * hd[4] - sp * hd[5]),
                      gamma[4] - (-sy * hd[3] + cy * hd[4]), gamma[5] - hd[5]]
         u = self._dead_zone(gamma)                                                  # eq 19 right-hand side
-        named = {"x_d": x_d, "x_d_dot": x_d_dot, "x_d_ddot": x_d_ddot, "h_o": h_o, "h_env_d": h_env_d}
-        rhs = self._rhs(u, dt, named)
+        rhs = self._rhs(u, dt, self._INPUTS, inputs)
         A, dd, rigid = self._Al, self._dd, self._rigid
         # eq 19 with backward Euler: (A M_o + dt D + dt^2 K) e'' = rhs; M_o = blkdiag(m I3, M_rot)
         edd = [0.0 if rigid[i] else rhs[i] / (A[i] * m + dd[i]) for i in range(3)]
@@ -468,7 +505,7 @@ class ExternalAdmittance(_AdmittanceFilter):
                     S[4 * i] = 1.0
                     b[i] = 0.0
         edd.extend(_solve3(S, b))
-        return self._finish(xl, xdl, xddl, edd, u, dt, named)
+        return self._finish(xl, xdl, xddl, edd, u, dt, self._INPUTS, inputs)
 
 
 class InternalAdmittance(_AdmittanceFilter):
@@ -504,8 +541,33 @@ class InternalAdmittance(_AdmittanceFilter):
         xl, xdl, xddl = _in6("x_d", x_d), _in6("x_d_dot", x_d_dot), _in6("x_d_ddot", x_d_ddot)
         h = _in6("h_int", h_int)
         dt = _dt(dt)
+        hd = None if h_int_d is None else _in6("h_int_d", h_int_d)
+        return _read_only_motion(*self.step_floats(xl, xdl, xddl, h, dt, hd,
+                                                   (x_d, x_d_dot, x_d_ddot, h_int, h_int_d)))
+
+    _INPUTS = ("x_d", "x_d_dot", "x_d_ddot", "h_int", "h_int_d")
+
+    def step_floats(self, x_d: list[float], x_d_dot: list[float], x_d_ddot: list[float], h_int: list[float],
+                    dt: float, h_int_d: list[float] | None = None,
+                    inputs: tuple[object, ...] | None = None) -> tuple[list[float], list[float], list[float]]:
+        """:meth:`step` on Python floats: the controller's per-cycle path (the same operations).
+
+        The inputs are already six floats each and ``dt`` a float > 0 (not re-validated);
+        finiteness is checked on the outputs as in :meth:`step`. ``inputs``: the caller's original
+        arguments, for the message naming a non-finite one (default: the lists themselves).
+
+        Returns:
+            (x_ri, x_ri', x_ri'') as lists of six floats, world (not to be modified: the filter
+            keeps them as its state).
+
+        Raises:
+            ConfigurationError: non-finite entry (the state is unchanged).
+        """
+        xl, xdl, xddl, h = x_d, x_d_dot, x_d_ddot, h_int
+        if inputs is None:
+            inputs = (x_d, x_d_dot, x_d_ddot, h_int, h_int_d)
         if h_int_d is not None:
-            h = [a - b for a, b in zip(h, _in6("h_int_d", h_int_d))]
+            h = [a - b for a, b in zip(h, h_int_d)]
         if not self._enabled:
             return self._pass_through(xl, xdl, xddl)
         if self._first:
@@ -515,8 +577,7 @@ class InternalAdmittance(_AdmittanceFilter):
         cp, sp, cy, sy = math.cos(p), math.sin(p), math.cos(y), math.sin(y)
         u = [w[0], w[1], w[2],              # u = -T_A^T dz(-h_I): eq 20 driven by the wrench on the ee
              cy * cp * w[3] + sy * cp * w[4] - sp * w[5], -sy * w[3] + cy * w[4], w[5]]
-        named = {"x_d": x_d, "x_d_dot": x_d_dot, "x_d_ddot": x_d_ddot, "h_int": h_int, "h_int_d": h_int_d}
-        rhs = self._rhs(u, dt, named)
+        rhs = self._rhs(u, dt, self._INPUTS, inputs)
         M, dd, rigid = self._Ml, self._dd, self._rigid
         edd = [0.0 if rigid[i] else rhs[i] / (M[i] + dd[i]) for i in range(6)]   # (M_i + dt D + dt^2 K) e''
-        return self._finish(xl, xdl, xddl, edd, u, dt, named)
+        return self._finish(xl, xdl, xddl, edd, u, dt, self._INPUTS, inputs)

@@ -39,6 +39,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Sequence
 
 import numpy as np
 
@@ -216,10 +217,33 @@ class Clik:
             p_ref, R_ref = ref[:3].tolist(), rpy_to_matrix(ref[3:])
         else:
             p_ref, R_ref = ref[:3, 3].tolist(), ref[:3, :3]
+        return self._step(q, T, J, p_ref, R_ref, tw.tolist(), dt, ref)
+
+    def step_floats(self, terms: RobotTerms, p_ref: Sequence[float], R_ref: np.ndarray,
+                    twist_ff: Sequence[float], dt: float) -> ClikCommand:
+        """:meth:`step_terms` with the reference as Python floats (the controller's per-cycle path).
+
+        Args:
+            terms: ``RobotModel.update``'s snapshot (validated there: q (n,), T_base_ee (4, 4), J (6, n)).
+            p_ref: (3,) [m] reference position, base frame; R_ref: (3, 3) float64 reference rotation.
+            twist_ff: (6,) [m/s, rad/s] reference twist, base axes.
+            dt: [s] > 0.
+        Shapes and types are not re-validated; non-finite values brake as in :meth:`step`.
+        """
+        dt = _dt(dt)
+        J = terms.J
+        if not math.isfinite(float(J.sum())):  # the SVD must not see NaN; the rest is checked below
+            return self.brake(dt, reason="non-finite J")
+        return self._step(terms.q, terms.T_base_ee, J, p_ref, R_ref, twist_ff, dt, None)
+
+    def _step(self, q: np.ndarray, T: np.ndarray, J: np.ndarray, p_ref: Sequence[float], R_ref: np.ndarray,
+              tw: Sequence[float], dt: float, pose_ref: np.ndarray | None) -> ClikCommand:
+        """The shared cycle (steps 1-5 of the module docstring) on validated inputs (finite J);
+        ``pose_ref`` is the caller's reference for the braking reason (``None``: p_ref and R_ref)."""
         px, py, pz = T[:3, 3].tolist()
         ex, ey, ez = _rotation_error(R_ref, T[:3, :3])
         err = [p_ref[0] - px, p_ref[1] - py, p_ref[2] - pz, ex, ey, ez]
-        v_task = np.array([t + k * e for t, k, e in zip(tw.tolist(), self._kpl, err)])  # v_ff + K_p e
+        v_task = np.array([t + k * e for t, k, e in zip(tw, self._kpl, err)])  # v_ff + K_p e
         U, s, Vt = svd_reduced(J)  # 6 singular values, s[-1] the smallest
         s_min = float(s[-1])
         eps = self.config.eps
@@ -235,8 +259,10 @@ class Clik:
             q_dot = Vt.T @ y
         qd_l, q_l = q_dot.tolist(), q.tolist()
         if not math.isfinite(sum(qd_l) + sum(q_l)):  # NaN/inf in any input ends up here
+            ref = list(p_ref) + R_ref.ravel().tolist() if pose_ref is None else pose_ref
             named = (("q", q), ("T_base_ee", T), ("J", J), ("pose_ref", ref), ("twist_ff", tw))
-            bad = next((name for name, arr in named if not np.isfinite(arr).all()), "DLS solution")
+            bad = next((name for name, arr in named if not np.isfinite(np.asarray(arr, dtype=float)).all()),
+                       "DLS solution")
             return self.brake(dt, reason=f"non-finite {bad}")
         v, scale, limited = self._apply_limits(qd_l, q_l, dt)
         e = np.array(err)

@@ -24,6 +24,7 @@ the same formulas, about 4x cheaper than a dozen 3-vector numpy calls.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Sequence
 
 import numpy as np
 
@@ -31,6 +32,8 @@ from coop_admittance.euler import (Motion, _angles, _cross, _floats, _mm, _mv, _
                                    _T_dot_rates, _trig)
 from coop_estimator.spatial import invert_transform
 from coop_estimator.validation import as_transform
+
+Vec6 = tuple[float, float, float, float, float, float]
 
 
 @dataclass(frozen=True)
@@ -98,6 +101,14 @@ class ClosedChain:
         xd = _floats("x_o_dot", x_o_dot, 6)
         xdd = _floats("x_o_ddot", x_o_ddot, 6)
         ref = None if phi_reference is None else tuple(_floats("phi_reference", phi_reference, 3))
+        out = np.array(self.ee_motion_floats(x, xd, xdd, ref))
+        return Motion(out[0], out[1], out[2])
+
+    def ee_motion_floats(self, x: Sequence[float], xd: Sequence[float], xdd: Sequence[float],
+                         ref: Sequence[float] | None) -> tuple[Vec6, Vec6, Vec6]:
+        """:meth:`ee_motion` on Python floats (the controller's per-cycle path): the object motion
+        as three sequences of six finite floats and the branch reference as three floats or
+        ``None``, not re-validated. Returns (x_k, x_k', x_k'') as 6-tuples, world (eq 10)."""
         t_o = _trig(x[3], x[4], x[5])
         R_o = _rot(t_o)
         phid_o = (xd[3], xd[4], xd[5])
@@ -114,12 +125,9 @@ class ClosedChain:
         phid_k = _rates(t_k, omega, phi_k[1])                        # eq 10, T^-1(phi_k) T(phi_o) phi_o_dot
         tk = _T_dot_rates(t_k, phid_k)
         phidd_k = _rates(t_k, (alpha[0] - tk[0], alpha[1] - tk[1], alpha[2] - tk[2]), phi_k[1])  # eq 10
-        out = np.array([
-            (x[0] + r[0], x[1] + r[1], x[2] + r[2]) + phi_k,                                        # eq 10, p_k
-            (xd[0] + w_r[0], xd[1] + w_r[1], xd[2] + w_r[2]) + phid_k,                             # p_k_dot
-            (xdd[0] + a_r[0] + w_w_r[0], xdd[1] + a_r[1] + w_w_r[1], xdd[2] + a_r[2] + w_w_r[2]) + phidd_k,
-        ])
-        return Motion(out[0], out[1], out[2])
+        return ((x[0] + r[0], x[1] + r[1], x[2] + r[2]) + phi_k,                                     # eq 10, p_k
+                (xd[0] + w_r[0], xd[1] + w_r[1], xd[2] + w_r[2]) + phid_k,                          # p_k_dot
+                (xdd[0] + a_r[0] + w_w_r[0], xdd[1] + a_r[1] + w_w_r[1], xdd[2] + a_r[2] + w_w_r[2]) + phidd_k)
 
     def object_pose(self, T_world_ee: object) -> np.ndarray:
         """T_world_obj (4, 4) from the end-effector pose: T_world_ee T_obj_ee^-1 (rigid grasp)."""

@@ -254,6 +254,14 @@ _ZEROS6 = np.zeros(6)
 _ZEROS6.setflags(write=False)
 
 
+def _six(name: str, value: object) -> list[float]:
+    """A (6,) motion of the desired trajectory as six Python floats (shape checked as the filters'
+    ``step`` does; finiteness is checked where the floats are used)."""
+    if type(value) is np.ndarray and value.shape == (6,) and value.dtype == np.float64:
+        return value.tolist()
+    return as_vector(name, value, 6).tolist()
+
+
 def robot_model(cfg: ControllerConfig) -> RobotModel:
     """The arm's model with the GRASP frame as end effector.
 
@@ -316,7 +324,7 @@ class CooperativeController:
         self._last_t: float | None = None
         self._first_running: float | None = None
         self._filters_live = False
-        self._phi_ee: np.ndarray | None = None
+        self._phi_ee: tuple[float, float, float] | None = None  # phi of the last x_di (branch reference)
         self._T_world_ee = np.eye(4)
         self._setpoint: np.ndarray | None = None
         self._h_wrist = _ZEROS6
@@ -327,6 +335,7 @@ class CooperativeController:
         self._applied_prev: tuple[int, np.ndarray] | None = None  # (seq, applied) of the previous sample
         self._ever_running = False
         self._team_info = False  # banks carry the relayed team health (off for banks without it)
+        self._h_int_d = None if cfg.internal_wrench_desired is None else cfg.internal_wrench_desired.tolist()
         self.stage_s = [0.0] * len(STAGES)
 
     # ----------------------------------------------------------------------------- inputs
@@ -407,34 +416,42 @@ class CooperativeController:
             self._restart_filters(x_od, xd_od, xdd_od)  # the filters follow the desired motion
         elif not self._filters_live:
             self._resume_filters(x_od, xd_od, xdd_od)
-        x_o = self.external.reference_pose if self.external.initialized else x_od
+        # from here to CLIK the motions are Python floats (the stages' per-cycle paths, the same
+        # operations as their public array methods); the desired motion is checked as those do
+        od, xd_o, xdd_o = _six("x_od", x_od), _six("xd_od", xd_od), _six("xdd_od", xdd_od)
+        x_o = self.external.reference_floats if self.external.initialized else od
         h_o, h_int = self.grasp.split(rotation(x_o[3:]), h_e)                      # eq 16, 17
         t6 = pc()
         st[5] = t6 - t5
         if warm:
-            x_or, xd_or, xdd_or, gamma = x_od, xd_od, xdd_od, _ZEROS6
+            x_or, xd_or, xdd_or, gamma = od, xd_o, xdd_o, _ZEROS6
         else:
-            x_or, xd_or, xdd_or = self.external.step(x_od, xd_od, xdd_od, h_o, dt)  # eq 18-19
+            x_or, xd_or, xdd_or = self.external.step_floats(od, xd_o, xdd_o, h_o.tolist(), dt)  # eq 18-19
             gamma = self.external.last_gamma_env_hat
         t7 = pc()
         st[6] = t7 - t6
-        x_di, xd_di, xdd_di = self.chain.ee_motion(x_or, xd_or, xdd_or, self._phi_ee)  # eq 10
-        self._phi_ee = x_di[3:].copy()
+        x_di, xd_di, xdd_di = self.chain.ee_motion_floats(x_or, xd_or, xdd_or, self._phi_ee)  # eq 10
+        self._phi_ee = x_di[3:]
         t8 = pc()
         st[7] = t8 - t7
         if warm:
             x_ri, xd_ri = x_di, xd_di
         else:
-            x_ri, xd_ri, _ = self.internal.step(x_di, xd_di, xdd_di, h_int, dt, cfg.internal_wrench_desired)  # eq 20
+            x_ri, xd_ri, _ = self.internal.step_floats(x_di, xd_di, xdd_di, h_int.tolist(), dt,
+                                                       self._h_int_d)                  # eq 20
         t9 = pc()
         st[8] = t9 - t8
-        T_base_ref, twist_base = self.base.twist_motion_to_base(x_ri, xd_ri)
+        R_base_ref, p_base_ref, twist_base = self.base.twist_motion_floats(x_ri, xd_ri)
         self._sync_clik(dt, sample)
-        q_dot = self.clik.step_terms(terms, T_base_ref, twist_base, cfg.dt).q_dot
+        q_dot = self.clik.step_floats(terms, p_base_ref, np.array(R_base_ref).reshape(3, 3), twist_base,
+                                      cfg.dt).q_dot
         t10 = pc()
         st[9] = t10 - t9
+        refs = np.array([x_or, xd_or, x_di, x_ri])  # the result's own read-only copies
+        refs.setflags(write=False)
         out = self._result(state, reason, self._to_command(q_dot, terms.q), h_e, h_own, h_o, gamma,
-                           h_int, x_od, x_or, xd_or, x_di, x_ri, self._measured_pose(terms), t0, ages, health)
+                           h_int, x_od, refs[0], refs[1], refs[2], refs[3], self._measured_pose(terms), t0,
+                           ages, health)
         st[10] = pc() - t10
         return out
 

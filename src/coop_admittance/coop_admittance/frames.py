@@ -15,11 +15,12 @@ simulation may place the true base elsewhere). Both frames are inertial, so
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Sequence
 
 import numpy as np
 
-from coop_admittance.euler import (Motion, _angles, _floats, _mm, _mv, _omega, _rates, _rot, _T_dot_rates,
-                                   _trig)
+from coop_admittance.euler import (Mat9, Motion, Vec3, _angles, _floats, _mm, _mv, _omega, _rates, _rot,
+                                   _T_dot_rates, _trig)
 from coop_estimator.spatial import invert_transform
 from coop_estimator.validation import as_transform, as_vector
 
@@ -106,16 +107,25 @@ class BaseFrame:
 
         The form the CLIK takes: pose matrix and twist feed-forward [v; omega] in base axes.
         """
-        px, py, pz, r, p, y = _floats("x", x, 6)
-        xd = _floats("x_dot", x_dot, 6)
+        R_ref, p_ref, twist = self.twist_motion_floats(_floats("x", x, 6), _floats("x_dot", x_dot, 6))
+        r0, r1, r2, r3, r4, r5, r6, r7, r8 = R_ref
+        p0, p1, p2 = p_ref
+        T = np.array([[r0, r1, r2, p0], [r3, r4, r5, p1], [r6, r7, r8, p2], [0.0, 0.0, 0.0, 1.0]])
+        return T, np.array(twist)
+
+    def twist_motion_floats(self, x: Sequence[float],
+                            x_dot: Sequence[float]) -> tuple[Mat9, Vec3, tuple[float, ...]]:
+        """:meth:`twist_motion_to_base` on Python floats (the controller's per-cycle path): a world
+        pose and generalized velocity as six finite floats each (not re-validated) ->
+        (R_base_x row-major 9-tuple, p_base_x 3-tuple [m], twist [v; omega] 6-tuple, base axes)."""
+        px, py, pz, r, p, y = x
+        xd = x_dot
         t = _trig(r, p, y)
         R = self._R_bw
-        r0, r1, r2, r3, r4, r5, r6, r7, r8 = _mm(R, _rot(t))
         p0, p1, p2 = _mv(R, (px, py, pz))
         t0, t1, t2 = self._t_bw
-        T = np.array([[r0, r1, r2, p0 + t0], [r3, r4, r5, p1 + t1], [r6, r7, r8, p2 + t2], [0.0, 0.0, 0.0, 1.0]])
-        twist = np.array(_mv(R, (xd[0], xd[1], xd[2])) + _mv(R, _omega(t, (xd[3], xd[4], xd[5]))))
-        return T, twist
+        twist = _mv(R, (xd[0], xd[1], xd[2])) + _mv(R, _omega(t, (xd[3], xd[4], xd[5])))
+        return _mm(R, _rot(t)), (p0 + t0, p1 + t1, p2 + t2), twist
 
     # --------------------------------------------------------------------------- internals
     @staticmethod
