@@ -385,7 +385,7 @@ class CooperativeController:
         t2 = pc()
         st[1] = t2 - t1
         own_ok = math.isfinite(float(h_own.sum()))
-        h_e = self.bank.update(h_own, t) if own_ok else self.bank.estimates
+        h_e = self.bank.update_checked(h_own, t) if own_ok else self.bank.estimates  # h_own finite (6,)
         t3 = pc()
         st[2] = t3 - t2
         state, reason = self._next_state(t, own_ok)
@@ -420,7 +420,7 @@ class CooperativeController:
         # operations as their public array methods); the desired motion is checked as those do
         od, xd_o, xdd_o = _six("x_od", x_od), _six("xd_od", xd_od), _six("xdd_od", xdd_od)
         x_o = self.external.reference_floats if self.external.initialized else od
-        h_o, h_int = self.grasp.split(rotation(x_o[3:]), h_e)                      # eq 16, 17
+        h_o, h_int = self.grasp.split_checked(rotation(x_o[3:]), h_e)              # eq 16, 17 (finite)
         t6 = pc()
         st[5] = t6 - t5
         if warm:
@@ -622,7 +622,7 @@ class CooperativeController:
         between two commands over that cycle and a set-point advances by ``q_dot * config.dt``,
         whatever the time since the previous tick."""
         dt = self.config.dt
-        if not math.isfinite(float(q_dot.sum())):  # defence in depth: CLIK never returns NaN
+        if not math.isfinite(sum(q_dot.tolist())):  # defence in depth: CLIK never returns NaN
             q_dot = np.zeros(self.model.n)
         if self.config.hardware == "panda_fci":
             return np.array(q_dot, dtype=float)

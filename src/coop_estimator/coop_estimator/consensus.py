@@ -239,6 +239,16 @@ class ConsensusBank:
         stamp = _finite_float(stamp_s)
         if stamp is None:
             raise ConsensusInputError("non_finite", None, f"stamp {stamp_s!r}")
+        return self.update_checked(h_i, stamp)
+
+    def update_checked(self, own_wrench: np.ndarray, stamp_s: float) -> np.ndarray:
+        """:meth:`update` for a caller that has validated its inputs (the controller's per-cycle
+        path): ``own_wrench`` a finite (6,) float64 array (only read), ``stamp_s`` a finite float.
+
+        Raises:
+            ConsensusInputError: ``stamp_backwards``.
+        """
+        h_i, stamp = own_wrench, stamp_s
         if self._last_stamp is not None and stamp < self._last_stamp:
             raise ConsensusInputError("stamp_backwards", None,
                                       f"stamp {stamp:.9f} s < last update {self._last_stamp:.9f} s")

@@ -285,6 +285,13 @@ class ObjectGrasp:
         if not (isinstance(R, np.ndarray) and R.shape == (3, 3) and R.dtype == np.float64
                 and math.isfinite(float(R.sum()))):
             R = as_array("R_world_obj", R, (3, 3))
+        return self.split_checked(R, h)
+
+    def split_checked(self, R_world_obj: np.ndarray, h_e: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`split` for a caller that has validated its inputs (the controller's per-cycle
+        path): ``R_world_obj`` a finite (3, 3) float64 array, ``h_e`` a finite (N, 6) float64 array."""
+        n = self.p_obj_ee.shape[0]
+        h, R = h_e, R_world_obj
         h_obj = h.reshape(2 * n, 3) @ R                   # rows f_k^T R = (R^T f_k)^T: object axes
         y = self._W @ h_obj.reshape(-1)                   # [B^T h_o; B^T h_Ii]
         out = (y.reshape(4, 3) @ R.T).reshape(2, 6)       # back to world

@@ -69,6 +69,7 @@ class TeamHealth:
         self._views: dict[int, tuple[float, np.ndarray, np.ndarray]] = {}
         self.ages = np.full(self.n, math.inf)
         self.health = np.full(self.n, UNKNOWN, dtype=np.uint8)
+        self._unknown = (self.ages.copy(), self.health.copy())  # templates: nobody heard (never written)
 
     def receive(self, sender: int, stamp_s: float, ages: np.ndarray, health: np.ndarray) -> None:
         """Keep in-neighbour ``sender``'s relayed view (N ages [s], N health codes) of time ``stamp_s``.
@@ -87,8 +88,7 @@ class TeamHealth:
 
     def update(self, now_s: float, own_health: int) -> tuple[np.ndarray, np.ndarray]:
         """The relayed view at ``now_s`` (what i publishes): ages (N,) [s] and health (N,) codes."""
-        ages = np.full(self.n, math.inf)
-        health = np.full(self.n, UNKNOWN, dtype=np.uint8)
+        ages, health = self._unknown[0].copy(), self._unknown[1].copy()
         for stamp, a, h in self._views.values():
             cand = a + max(0.0, now_s - stamp)
             better = cand < ages
