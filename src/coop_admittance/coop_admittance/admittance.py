@@ -383,11 +383,15 @@ class _AdmittanceFilter:
                 u: list[float], dt: float, names: tuple[str, ...],
                 inputs: tuple[object, ...]) -> tuple[list[float], list[float], list[float]]:
         """e'_k = e'_{k-1} + dt e''_k, e_k = e_{k-1} + dt e'_k (backward Euler); x_r = x_d - e."""
-        ed = [a + dt * b for a, b in zip(self._ed, edd)]
-        e = [a + dt * b for a, b in zip(self._e, ed)]
-        x = [a - b for a, b in zip(x_d, e)]
-        xd = [a - b for a, b in zip(xd_d, ed)]
-        xdd = [a - b for a, b in zip(xdd_d, edd)]
+        ed, e, x, xd, xdd = [], [], [], [], []
+        for ed_prev, e_prev, edd_j, x_j, xd_j, xdd_j in zip(self._ed, self._e, edd, x_d, xd_d, xdd_d):
+            ed_j = ed_prev + dt * edd_j   # one loop: five list comprehensions cost twice as much
+            e_j = e_prev + dt * ed_j
+            ed.append(ed_j)
+            e.append(e_j)
+            x.append(x_j - e_j)
+            xd.append(xd_j - ed_j)
+            xdd.append(xdd_j - edd_j)
         if not math.isfinite(sum(x) + sum(xd) + sum(xdd)):  # NaN/inf inputs end up here; state untouched
             _raise_first_non_finite(names, inputs)
         self._e, self._ed, self._last_u = e, ed, u
