@@ -39,7 +39,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Sequence
+from typing import NamedTuple, Sequence
 
 import numpy as np
 
@@ -111,9 +111,9 @@ class ClikConfig:
                            as_positive("position_margin", self.position_margin, allow_zero=True))
 
 
-@dataclass(frozen=True, slots=True)
-class ClikCommand:
-    """One CLIK output (built by :meth:`Clik.step`; arrays read-only).
+class ClikCommand(NamedTuple):
+    """One CLIK output (built by :meth:`Clik.step` every cycle: an immutable NamedTuple; arrays
+    read-only).
 
     Attributes:
         q_dot: (n,) [rad/s] joint velocity command, finite, within all limits.

@@ -41,7 +41,7 @@ import math
 import time
 from dataclasses import dataclass, field
 from enum import IntEnum
-from typing import Callable
+from typing import Callable, NamedTuple
 
 import numpy as np
 
@@ -204,9 +204,15 @@ class ArmSample:
     applied: np.ndarray | None = None
 
 
-@dataclass(frozen=True)
-class TickResult:
-    """What one tick produces (arrays are owned by the result; world frame unless named).
+_NO_AGES = np.zeros(0)
+_NO_AGES.setflags(write=False)
+_NO_HEALTH = np.zeros(0, dtype=np.uint8)
+_NO_HEALTH.setflags(write=False)
+
+
+class TickResult(NamedTuple):
+    """What one tick produces (arrays are owned by the result; world frame unless named). An
+    immutable NamedTuple: it is built every cycle.
 
     Attributes:
         state, reason: controller state after the tick and why (``""`` when RUNNING).
@@ -240,8 +246,8 @@ class TickResult:
     x_ri: np.ndarray
     T_world_ee: np.ndarray
     compute_s: float
-    ages: np.ndarray = field(default_factory=lambda: np.zeros(0))
-    health: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.uint8))
+    ages: np.ndarray = _NO_AGES        # (0,) read-only: no team health
+    health: np.ndarray = _NO_HEALTH
 
     @property
     def x_ee(self) -> np.ndarray:

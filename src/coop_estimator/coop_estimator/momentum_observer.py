@@ -48,6 +48,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -90,9 +91,8 @@ class MomentumObserverConfig:
         object.__setattr__(self, "torque_weight", w)
 
 
-@dataclass(frozen=True, slots=True)
-class WrenchEstimate:
-    """One observer output; arrays read-only.
+class WrenchEstimate(NamedTuple):
+    """One observer output, every cycle (an immutable NamedTuple: cheap to build); arrays read-only.
 
     Attributes:
         stamp_s: [s] sample time.

@@ -29,7 +29,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Mapping
+from typing import Mapping, NamedTuple
 
 import numpy as np
 import pinocchio as pin
@@ -120,12 +120,12 @@ def ur10_limits(position_lower: np.ndarray, position_upper: np.ndarray,
     )
 
 
-@dataclass(frozen=True, slots=True)
-class RobotTerms:
+class RobotTerms(NamedTuple):
     """Kinematic and dynamic terms at one joint state, base frame; every array read-only.
 
     Built only by :meth:`RobotModel.update` (which validated its inputs), so it is not
-    re-validated here: it is created every control cycle.
+    re-validated here: it is created every control cycle (hence an immutable NamedTuple, built in
+    a fraction of a frozen dataclass's time).
 
     Attributes:
         q: (n,) [rad] joint positions; qd: (n,) [rad/s] joint velocities.
