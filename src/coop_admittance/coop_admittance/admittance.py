@@ -254,6 +254,9 @@ def _solve3(S: list[float], b: list[float]) -> tuple[float, float, float]:
 class _AdmittanceFilter:
     """Shared state, reset, pass-through and the backward-Euler update (on Python floats)."""
 
+    #: names of ``step``'s six arguments besides dt, for error messages (set by each subclass)
+    _INPUTS: tuple[str, ...]
+
     def __init__(self, D: np.ndarray, K: np.ndarray, rigid: np.ndarray, deadzone: np.ndarray,
                  enabled: bool, damping: DampingLaw | None) -> None:
         self._D, self._K, self._delta = D, K, deadzone
@@ -355,6 +358,16 @@ class _AdmittanceFilter:
                     self._e[i] = self._ed[i] = 0.0
         self._first = False
 
+    def _checked_step(self, x_d: object, x_d_dot: object, x_d_ddot: object, h: object, dt: object,
+                      h_d: object) -> Motion:
+        """The public ``step``: validate the arguments (named by the subclass's ``_INPUTS``), run
+        ``step_floats`` and return its result as read-only arrays."""
+        names = self._INPUTS
+        floats = [_in6(name, value) for name, value in zip(names[:4], (x_d, x_d_dot, x_d_ddot, h))]
+        dt_f = _dt(dt)
+        hd = None if h_d is None else _in6(names[4], h_d)
+        return _read_only_motion(*self.step_floats(*floats, dt_f, hd, (x_d, x_d_dot, x_d_ddot, h, h_d)))
+
     def _pass_through(self, x_d: list[float], xd_d: list[float],
                       xdd_d: list[float]) -> tuple[list[float], list[float], list[float]]:
         if not math.isfinite(float(np.array([x_d, xd_d, xdd_d]).sum())):
@@ -445,12 +458,7 @@ class ExternalAdmittance(_AdmittanceFilter):
         Raises:
             ShapeError / ConfigurationError: wrong shape, non-finite entry (the state is unchanged).
         """
-        xl, xdl, xddl = _in6("x_d", x_d), _in6("x_d_dot", x_d_dot), _in6("x_d_ddot", x_d_ddot)
-        h = _in6("h_o", h_o)
-        dt = _dt(dt)
-        hd = None if h_env_d is None else _in6("h_env_d", h_env_d)
-        return _read_only_motion(*self.step_floats(xl, xdl, xddl, h, dt, hd,
-                                                   (x_d, x_d_dot, x_d_ddot, h_o, h_env_d)))
+        return self._checked_step(x_d, x_d_dot, x_d_ddot, h_o, dt, h_env_d)
 
     _INPUTS = ("x_d", "x_d_dot", "x_d_ddot", "h_o", "h_env_d")
 
@@ -542,12 +550,7 @@ class InternalAdmittance(_AdmittanceFilter):
         Raises:
             ShapeError / ConfigurationError: wrong shape, non-finite entry (the state is unchanged).
         """
-        xl, xdl, xddl = _in6("x_d", x_d), _in6("x_d_dot", x_d_dot), _in6("x_d_ddot", x_d_ddot)
-        h = _in6("h_int", h_int)
-        dt = _dt(dt)
-        hd = None if h_int_d is None else _in6("h_int_d", h_int_d)
-        return _read_only_motion(*self.step_floats(xl, xdl, xddl, h, dt, hd,
-                                                   (x_d, x_d_dot, x_d_ddot, h_int, h_int_d)))
+        return self._checked_step(x_d, x_d_dot, x_d_ddot, h_int, dt, h_int_d)
 
     _INPUTS = ("x_d", "x_d_dot", "x_d_ddot", "h_int", "h_int_d")
 
