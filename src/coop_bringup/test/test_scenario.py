@@ -30,6 +30,22 @@ def test_seed001_experiment_loads():
         assert p["internal.enabled"] is switches["internal.enabled"]
 
 
+@pytest.mark.parametrize("path", sorted((WS / "config" / "experiments").glob("*.yaml")), ids=lambda p: p.name)
+def test_every_shipped_scenario_loads_and_builds_its_node_parameters(path: Path):
+    s = load_scenario(path)
+    assert s.mode in ("lockstep", "realtime") and s.duration_s > 0
+    for k in range(s.n_robots):
+        assert s.robot_parameters(k, s.default_case)["robot_id"] == k
+
+
+def test_the_realtime_variant_differs_from_seed001_only_in_its_pacing():
+    base, rt = load_scenario(SCENARIO), load_scenario(SCENARIO.with_name("panda3_board_realtime.yaml"))
+    assert rt.mode == "realtime" and base.mode == "lockstep"
+    assert rt.bridge["realtime_factor"] == 0.1
+    for k in range(3):
+        assert rt.robot_parameters(k, "full") == base.robot_parameters(k, "full") | {"control.mode": "realtime"}
+
+
 def test_derived_parameters_come_from_the_scene():
     s = load_scenario(SCENARIO)
     for k, robot in enumerate(s.scene.robots):
