@@ -46,7 +46,7 @@ from coop_estimator.robot_model import RobotModel
 from coop_estimator.spatial import invert_transform
 from coop_sim_bridge.ft_sensor import FtSensorModel
 from coop_sim_bridge.ground_truth import GroundTruthProbe, GroundTruthSample
-from coop_sim_bridge.hardware import Code, EstunCsp, HardwareStatus, JointLimitSet, Mode, PandaFci
+from coop_sim_bridge.hardware import Code, EstunCsp, HardwareStatus, Mode, PandaFci
 from coop_sim_bridge.ik import solve_ik
 from coop_sim_bridge.robot_catalog import MODELS
 from coop_sim_bridge.scene import ArmIndex, SceneModel, build_scene
@@ -240,9 +240,7 @@ class CellSimulation:
                                      f"{gap:.3g} m / {angle:.3g} rad after IK (MuJoCo/Pinocchio model mismatch)")
 
     def _hardware(self, robot: RobotConfig, model: RobotModel, q0: np.ndarray) -> PandaFci | EstunCsp:
-        lim = model.limits
-        limits = JointLimitSet(lim.position_lower, lim.position_upper, lim.velocity, lim.acceleration,
-                               lim.jerk, lim.torque)
+        limits = model.limits
         if robot.profile == "panda_fci":
             return PandaFci(limits, robot.stiffness, robot.damping, self.dt, robot.max_consecutive_missed, q0,
                             rate_limiting=robot.rate_limiting)

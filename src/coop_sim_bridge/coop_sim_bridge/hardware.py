@@ -39,6 +39,7 @@ from enum import IntEnum
 import numpy as np
 
 from coop_estimator.errors import ConfigurationError
+from coop_estimator.robot_model import JointLimits
 from coop_estimator.validation import as_positive, as_vector
 
 #: Franka datasheet: maximum rate of the commanded joint torque [N m/s].
@@ -81,33 +82,12 @@ class HardwareStatus:
     missed_commands: int
 
 
-@dataclass(frozen=True)
-class JointLimitSet:
-    """Limits a hardware model enforces, every array (n,) [SI units], read-only."""
-
-    position_lower: np.ndarray
-    position_upper: np.ndarray
-    velocity: np.ndarray
-    acceleration: np.ndarray
-    jerk: np.ndarray
-    torque: np.ndarray
-
-    def __post_init__(self) -> None:
-        n = as_vector("position_lower", self.position_lower).shape[0]
-        for name in ("position_lower", "position_upper", "velocity", "acceleration", "jerk", "torque"):
-            object.__setattr__(self, name, as_vector(name, getattr(self, name), n, freeze=True))
-
-    @property
-    def n(self) -> int:
-        return int(self.position_lower.shape[0])
-
-
 class _ArmHardware:
     """Shared state machine: errors, hold position, missed-command counting."""
 
     modes: tuple[Mode, ...] = ()
 
-    def __init__(self, limits: JointLimitSet, stiffness: object, damping: object, dt: float,
+    def __init__(self, limits: JointLimits, stiffness: object, damping: object, dt: float,
                  max_consecutive_missed: int, q0: object) -> None:
         self.limits = limits
         n = limits.n
@@ -214,7 +194,7 @@ class PandaFci(_ArmHardware):
 
     modes = (Mode.VELOCITY, Mode.TORQUE)
 
-    def __init__(self, limits: JointLimitSet, stiffness: object, damping: object, dt: float,
+    def __init__(self, limits: JointLimits, stiffness: object, damping: object, dt: float,
                  max_consecutive_missed: int, q0: object,
                  torque_rate_limit: float = PANDA_TORQUE_RATE_LIMIT, rate_limiting: bool = False) -> None:
         super().__init__(limits, stiffness, damping, dt, max_consecutive_missed, q0)
@@ -366,7 +346,7 @@ class EstunCsp(_ArmHardware):
 
     modes = (Mode.POSITION,)
 
-    def __init__(self, limits: JointLimitSet, stiffness: object, damping: object, dt: float,
+    def __init__(self, limits: JointLimits, stiffness: object, damping: object, dt: float,
                  cycle_steps: int, following_error_window: object, max_consecutive_missed: int,
                  q0: object) -> None:
         if isinstance(cycle_steps, bool) or int(cycle_steps) < 1:

@@ -6,20 +6,18 @@ import numpy as np
 import pytest
 
 from coop_estimator.errors import ConfigurationError
-from coop_estimator.robot_model import panda_limits
-from coop_sim_bridge.hardware import Code, EstunCsp, JointLimitSet, Mode, PandaFci
+from coop_estimator.robot_model import JointLimits, panda_limits
+from coop_sim_bridge.hardware import Code, EstunCsp, Mode, PandaFci
 
 DT = 0.001
 N = 7
 LIM = panda_limits(np.full(N, -2.8), np.full(N, 2.8))
-LIMITS = JointLimitSet(LIM.position_lower, LIM.position_upper, LIM.velocity, LIM.acceleration, LIM.jerk,
-                       LIM.torque)
 Q0 = np.zeros(N)
 ZERO = np.zeros(N)
 
 
 def _panda(max_missed: int = 20) -> PandaFci:
-    return PandaFci(LIMITS, np.full(N, 3000.0), np.full(N, 80.0), DT, max_missed, Q0)
+    return PandaFci(LIM, np.full(N, 3000.0), np.full(N, 80.0), DT, max_missed, Q0)
 
 
 def _run(fci: PandaFci, commands: list[np.ndarray | None], mode: Mode = Mode.VELOCITY) -> None:
@@ -104,7 +102,7 @@ def test_velocity_just_below_the_limits_is_accepted() -> None:
 
 def test_rate_limiting_turns_a_step_into_a_jerk_limited_ramp() -> None:
     """With rate_limiting (libfranka's limit_rate) a 1 rad/s step is followed within the bounds, no reflex."""
-    fci = PandaFci(LIMITS, np.full(N, 3000.0), np.full(N, 80.0), DT, 20, Q0, rate_limiting=True)
+    fci = PandaFci(LIM, np.full(N, 3000.0), np.full(N, 80.0), DT, 20, Q0, rate_limiting=True)
     target = np.r_[1.0, -1.0, 1.0, 1.0, 3.0, -3.0, 0.0]  # joints 5, 6 beyond their 2.61 rad/s
     v_prev, a_prev = np.zeros(N), np.zeros(N)
     for _ in range(700):  # 0.7 s: every joint reaches its velocity, none its position limit
@@ -120,8 +118,8 @@ def test_rate_limiting_turns_a_step_into_a_jerk_limited_ramp() -> None:
 
 
 def test_commanded_position_outside_the_range_is_a_reflex() -> None:
-    lim = JointLimitSet(np.full(N, -0.0005), np.full(N, 0.0005), LIM.velocity, LIM.acceleration, LIM.jerk,
-                        LIM.torque)
+    lim = JointLimits(np.full(N, -0.0005), np.full(N, 0.0005), LIM.velocity, LIM.acceleration, LIM.jerk,
+                      LIM.torque)
     fci = PandaFci(lim, np.full(N, 3000.0), np.full(N, 80.0), DT, 20, Q0)
     v = np.r_[1e-3, 0, 0, 0, 0, 0, 0]
     for _ in range(600):
@@ -189,8 +187,8 @@ def test_torque_saturates_at_the_motor_limit() -> None:
 
 def _estun(window: float = 0.02) -> EstunCsp:
     n = 6
-    lim = JointLimitSet(np.full(n, -6.0), np.full(n, 6.0), np.full(n, 2.0), np.full(n, 5.0), np.full(n, 500.0),
-                        np.full(n, 300.0))
+    lim = JointLimits(np.full(n, -6.0), np.full(n, 6.0), np.full(n, 2.0), np.full(n, 5.0), np.full(n, 500.0),
+                      np.full(n, 300.0))
     return EstunCsp(lim, np.full(n, 1e4), np.full(n, 100.0), DT, 5, np.full(n, window), 20, np.zeros(n))
 
 
@@ -232,8 +230,8 @@ def test_csp_setpoints_are_clamped_to_the_range() -> None:
 
 def test_bad_constructor_arguments() -> None:
     with pytest.raises(ConfigurationError):
-        PandaFci(LIMITS, np.full(N, -1.0), np.full(N, 80.0), DT, 20, Q0)
+        PandaFci(LIM, np.full(N, -1.0), np.full(N, 80.0), DT, 20, Q0)
     with pytest.raises(ConfigurationError):
-        PandaFci(LIMITS, np.full(N, 1.0), np.full(N, 80.0), DT, 0, Q0)
+        PandaFci(LIM, np.full(N, 1.0), np.full(N, 80.0), DT, 0, Q0)
     with pytest.raises(ConfigurationError):
         _estun(window=0.0)
