@@ -153,6 +153,24 @@ def _need(data: bytes, p: int) -> None:
         raise CdrError(f"truncated message at offset {p} of {len(data)}")
 
 
+def _header_id_seq(data: bytes) -> tuple[int, int, bytes, int, int, int]:
+    """The common head of ArmState and WrenchBank: ``std_msgs/Header header; uint8 <id>; uint64 seq``.
+
+    Returns:
+        (stamp sec, stamp nanosec, frame_id bytes, the uint8 id, seq, offset of the next field).
+    """
+    sec, nanosec = _I32_U32.unpack_from(data, 4)              # header.stamp
+    (n,) = _U32.unpack_from(data, 12)                          # header.frame_id: length incl. NUL
+    frame = bytes(data[16:15 + n]) if n else b""
+    p = 16 + n
+    _need(data, p)
+    ident = data[p]
+    p += 1
+    p += (4 - p) % 8                                           # uint64 aligned to 8 in the payload
+    (seq,) = _U64.unpack_from(data, p)
+    return sec, nanosec, frame, ident, seq, p + 8
+
+
 def _f64s(data: bytes, p: int) -> tuple[np.ndarray, int]:
     """float64[] at offset p (count aligned to 4, elements to 8, relative to the payload at 4)."""
     p += (4 - p) % 4
@@ -185,15 +203,8 @@ def arm_state_view(data: bytes) -> ArmStateView:
     """
     _check_cdr(data)
     try:
-        sec, nanosec = _I32_U32.unpack_from(data, 4)          # header.stamp
-        (n,) = _U32.unpack_from(data, 12)                      # header.frame_id
-        p = 16 + n
-        _need(data, p)
-        robot_id = data[p]
-        p += 1
-        p += (4 - p) % 8
-        (seq,) = _U64.unpack_from(data, p)
-        p += 8                                                 # joint_state.header: stamp, frame_id
+        sec, nanosec, _frame, robot_id, seq, p = _header_id_seq(data)
+        # joint_state.header: stamp, frame_id
         (n,) = _U32.unpack_from(data, p + 8)
         p += 12 + n
         p += (4 - p) % 4
@@ -220,16 +231,8 @@ def wrench_bank_view(data: bytes) -> WrenchBankView:
     """
     _check_cdr(data)
     try:
-        sec, nanosec = _I32_U32.unpack_from(data, 4)
-        (n,) = _U32.unpack_from(data, 12)
-        frame = bytes(data[16:15 + n]).decode("utf-8", "replace") if n else ""
-        p = 16 + n
-        _need(data, p)
-        sender = data[p]
-        p += 1
-        p += (4 - p) % 8
-        (seq,) = _U64.unpack_from(data, p)
-        p += 8
+        sec, nanosec, frame_bytes, sender, seq, p = _header_id_seq(data)
+        frame = frame_bytes.decode("utf-8", "replace")
         _need(data, p)
         team = data[p]
         wrenches, p = _f64s(data, p + 1)
