@@ -95,7 +95,6 @@ def test_outside_running_the_command_brakes_to_zero_within_the_limits() -> None:
     for s in range(200):  # the static arm is far from the board grasp: CLIK drives hard
         c.receive_bank(2, s * DT, np.zeros((3, 6)))
         cmds.append(c.tick(static_sample(c, s * DT, H[0])).command)
-    t = 200 * DT
     assert np.abs(cmds[-1]).max() > 0.2
     c.set_arm_status(False, "test")
     for s in range(200, 1000):

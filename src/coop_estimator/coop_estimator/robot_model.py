@@ -35,7 +35,7 @@ import numpy as np
 import pinocchio as pin
 
 from coop_estimator.errors import ConfigurationError
-from coop_estimator.validation import as_array, as_transform, as_vector
+from coop_estimator.validation import as_transform, as_vector
 
 #: example-robot-data's model directory inside the venv (cmeel prefix).
 ROBOTS_DIR = Path(pin.__file__).resolve().parents[4] / "share" / "example-robot-data" / "robots"

@@ -267,7 +267,7 @@ def test_per_cycle_paths_equal_the_reference_formulas() -> None:
         est, last = {j: np.zeros((n, 6)) for j in nbrs}, np.zeros((n, 6))
         heard = {j: False for j in nbrs}
         stamps = {j: -np.inf for j in nbrs}
-        t = 0.0
+        t = prev = 0.0
         for step in range(300):
             t += DT * (2.5 if step % 40 == 39 else 1.0)
             for j in nbrs:

@@ -284,7 +284,7 @@ def test_estun_cycle_is_every_5th_step_and_set_points_are_tracked() -> None:
             assert samples[0].seq == s // 5
             samples_seen += 1
             cell.submit(0, samples[0].seq, Mode.POSITION, q0 + 0.2 * np.sin(np.pi * t) * np.ones(6))
-        out = cell.finish_step()
+        cell.finish_step()
         if s % 5 == 4 and t > 0.5:
             worst = max(worst, float(np.abs(cell.joint_positions(0) - cell.arms[0].hw.setpoint).max()))
     assert samples_seen == 600 and cell.status(0).code == Code.OK
