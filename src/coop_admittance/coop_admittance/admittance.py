@@ -23,9 +23,10 @@ wrench was measured), and the dead-zone acts on that estimate:
 zero this is eq 18 exactly up to a one-step lag of ``x_r''``; when the measured wrench is the
 response of the object to the previous reference (a one-sample measurement delay), the lag
 cancels and the loop is eq 19 exactly; with no contact the reference equals the desired
-trajectory. ``Minert = A M_o(x_r(k-1))`` is positive definite for every ``A >= 1``, including
-``A = I``: the first-order degeneracy of eq 18's ``(A - I) M_o`` at ``A = I`` is never inverted,
-so no special case is needed. (At ``A = I`` the filter cancels the object's inertia exactly and
+trajectory. ``Minert = A M_o(x_r(k-1))`` has positive eigenvalues for every diagonal
+``A >= 1``, including ``A = I`` (it is similar to ``A^1/2 M_o A^1/2``; it is symmetric only when A's
+rotational entries are equal, as the paper's are): the first-order degeneracy of eq 18's
+``(A - I) M_o`` at ``A = I`` is never inverted, so no special case is needed. (At ``A = I`` the filter cancels the object's inertia exactly and
 relies on the measured wrench containing the object's inertial reaction. Fed a prescribed wrench
 that does not, the lagged term acts like a parasitic third-order term ``M_o dt d3x_r/dt3`` and,
 per axis, the discrete filter is stable at ``A = 1`` only if roughly ``D^2 > M_o K``: the paper's
@@ -47,8 +48,9 @@ Integration. Backward (implicit) Euler on the linear terms: with
 
 one linear solve per step (``M_o`` is block diagonal: three divisions and a 3x3 solve for the
 external filter, six divisions for the internal one). First order in dt,
-L-stable: unconditionally stable for SPD ``Minert`` and ``D, K >= 0``, at 1 kHz, at 5 ms and
-under jitter (dt may change every step). The nonlinear terms ``M_o``, ``C_o``, ``T_A`` are
+L-stable: unconditionally stable for ``D, K >= 0`` (divided by A the error dynamics read
+``M_o e'' + A^-1 D e' + A^-1 K e``, SPD coefficients), at 1 kHz, at 5 ms and under jitter (dt may
+change every step). The nonlinear terms ``M_o``, ``C_o``, ``T_A`` are
 evaluated at the previous reference (explicit). Angle errors are wrapped at (re)initialisation.
 
 Rigid axes. An axis with zero damping and stiffness (and, internal filter, zero inertia) has no
@@ -241,7 +243,7 @@ def _read_only_motion(x: list[float], xd: list[float], xdd: list[float]) -> Moti
 
 def _solve3(S: list[float], b: list[float]) -> tuple[float, float, float]:
     """x with S x = b for a row-major 3x3 S (Cramer's rule; S is well conditioned here: it is
-    A M_rot + dt D + dt^2 K with M_rot positive definite)."""
+    A M_rot + dt D + dt^2 K with M_rot positive definite and A, D, K diagonal >= 0, A >= 1)."""
     s0, s1, s2, s3, s4, s5, s6, s7, s8 = S
     c0, c1, c2 = s4 * s8 - s5 * s7, s5 * s6 - s3 * s8, s3 * s7 - s4 * s6   # cofactors, row 0
     inv_det = 1.0 / (s0 * c0 + s1 * c1 + s2 * c2)

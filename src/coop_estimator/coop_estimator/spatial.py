@@ -62,7 +62,8 @@ def matrix_to_rpy(R: np.ndarray, reference: np.ndarray | None = None) -> np.ndar
             +-pi). Pitch is in [-pi/2, pi/2].
 
     Returns:
-        (3,) angles. Near the singularity |pitch| = pi/2 roll is set from the remaining freedom.
+        (3,) angles. At the singularity |pitch| = pi/2 only yaw -/+ roll is defined: roll is set
+        to 0 and the whole angle goes into yaw.
     """
     sp = -R[2, 0]
     pitch = float(np.arcsin(np.clip(sp, -1.0, 1.0)))
