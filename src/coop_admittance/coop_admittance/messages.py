@@ -36,23 +36,6 @@ _I32_U32 = struct.Struct("<iI")
 _U64 = struct.Struct("<Q")
 
 
-def stamp_ns(t: Time) -> int:
-    """Integer nanoseconds of a builtin_interfaces/Time."""
-    return int(t.sec) * 1_000_000_000 + int(t.nanosec)
-
-
-def time_msg(ns: int) -> Time:
-    """builtin_interfaces/Time of integer nanoseconds (exact)."""
-    return Time(sec=int(ns // 1_000_000_000), nanosec=int(ns % 1_000_000_000))
-
-
-def doubles(values: np.ndarray) -> array.array:
-    """A float64 array as ``array.array('d')`` (rclpy's fast path for float64[] fields)."""
-    out = array.array("d")
-    out.frombytes(np.ascontiguousarray(values, dtype=np.float64).tobytes())
-    return out
-
-
 def as_float_array(values: object, n: int) -> np.ndarray | None:
     """``values`` (a float64[] field) as an (n,) array, or None if the length is not n."""
     arr = np.frombuffer(values, dtype=np.float64) if isinstance(values, array.array) else np.asarray(values, dtype=float)

@@ -90,6 +90,7 @@ from coop_estimator.hot_loop import HotLoop
 from coop_estimator.message_filters import load_message_filters
 from coop_estimator.node_cli import StopRequest, wants_help
 from coop_estimator.qos import BANK_QOS, LATCHED_QOS, STREAM_QOS
+from coop_estimator.ros_values import stamp_ns, time_msg
 from coop_estimator.ros_params import declare_and_read, help_text
 
 SUMMARY = ("One robot of a cooperative team (seed 001): momentum observer / wrist F/T, consensus bank "
@@ -317,7 +318,7 @@ class RobotNode(Node):
         self._last_arm_ns = t_ns
 
     def _on_wrist(self, msg: WrenchStamped) -> None:
-        t_ns = m.stamp_ns(msg.header.stamp)
+        t_ns = stamp_ns(msg.header.stamp)
         h = m.wrench_array(msg.wrench)
         if not math.isfinite(float(h.sum())):
             self._invalid("wrist_non_finite", "wrist_wrench with NaN or inf")
@@ -566,7 +567,7 @@ class RobotNode(Node):
 
     def _status(self, t_ns: int, r: TickResult, period: float) -> ControllerStatus:
         s = ControllerStatus()
-        s.header.stamp = m.time_msg(t_ns)
+        s.header.stamp = time_msg(t_ns)
         s.header.frame_id = topics.WORLD_FRAME
         s.robot_id = self.k
         s.state = int(r.state)

@@ -12,6 +12,7 @@ from coop_msgs.msg import ArmState, JointCommand, WrenchBank
 from rclpy.serialization import deserialize_message, serialize_message
 
 from coop_admittance import messages as m
+from coop_estimator.ros_values import stamp_ns, time_msg
 from coop_estimator.spatial import rpy_from_quaternion
 
 RNG = np.random.default_rng(7)
@@ -110,4 +111,4 @@ def test_status_conversions() -> None:
     np.testing.assert_allclose(np.linalg.norm(q), 1.0, atol=1e-15)
     np.testing.assert_allclose(rpy_from_quaternion(q, x[3:]), x[3:], atol=1e-12)
     np.testing.assert_array_equal(m.wrench_array(m.wrench_msg(x)), x)
-    assert m.stamp_ns(m.time_msg(12_345_678_901)) == 12_345_678_901
+    assert stamp_ns(time_msg(12_345_678_901)) == 12_345_678_901

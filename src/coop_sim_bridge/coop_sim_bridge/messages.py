@@ -6,38 +6,23 @@ fast path); nothing here does math beyond copying.
 
 from __future__ import annotations
 
-import array
-
-import numpy as np
-from builtin_interfaces.msg import Time
 from coop_msgs.msg import ArmState, ArmStatus, GroundTruth
 from geometry_msgs.msg import WrenchStamped
 from rosgraph_msgs.msg import Clock
 
 from coop_estimator import topics
+from coop_estimator.ros_values import doubles, time_msg
 from coop_sim_bridge.cell import ArmSample, ArmStatusInfo, WrenchSample
 from coop_sim_bridge.ground_truth import GroundTruthSample
 
 
-def stamp(ns: int) -> Time:
-    """builtin_interfaces/Time of a sim time in integer nanoseconds (exact)."""
-    return Time(sec=int(ns // 1_000_000_000), nanosec=int(ns % 1_000_000_000))
-
-
-def doubles(values: np.ndarray) -> array.array:
-    """A float64 numpy array as ``array.array('d')`` (one buffer copy)."""
-    out = array.array("d")
-    out.frombytes(np.ascontiguousarray(values, dtype=np.float64).tobytes())
-    return out
-
-
 def clock_msg(ns: int) -> Clock:
-    return Clock(clock=stamp(ns))
+    return Clock(clock=time_msg(ns))
 
 
 def arm_state_msg(sample: ArmSample, joint_names: list[str]) -> ArmState:
     msg = ArmState()
-    msg.header.stamp = stamp(sample.stamp_ns)
+    msg.header.stamp = time_msg(sample.stamp_ns)
     msg.header.frame_id = topics.base_frame(sample.robot_id)
     msg.robot_id = sample.robot_id
     msg.seq = sample.seq
@@ -58,7 +43,7 @@ def ft_frame(robot_id: int) -> str:
 
 def wrench_msg(sample: WrenchSample) -> WrenchStamped:
     msg = WrenchStamped()
-    msg.header.stamp = stamp(sample.stamp_ns)
+    msg.header.stamp = time_msg(sample.stamp_ns)
     msg.header.frame_id = ft_frame(sample.robot_id)
     w = sample.wrench
     f, t = msg.wrench.force, msg.wrench.torque
@@ -69,7 +54,7 @@ def wrench_msg(sample: WrenchSample) -> WrenchStamped:
 
 def arm_status_msg(info: ArmStatusInfo, stamp_ns: int) -> ArmStatus:
     msg = ArmStatus()
-    msg.header.stamp = stamp(stamp_ns)
+    msg.header.stamp = time_msg(stamp_ns)
     msg.header.frame_id = topics.base_frame(info.robot_id)
     msg.robot_id = info.robot_id
     msg.profile = info.profile
@@ -84,7 +69,7 @@ def arm_status_msg(info: ArmStatusInfo, stamp_ns: int) -> ArmStatus:
 
 def ground_truth_msg(gt: GroundTruthSample, stamp_ns: int) -> GroundTruth:
     msg = GroundTruth()
-    msg.header.stamp = stamp(stamp_ns)
+    msg.header.stamp = time_msg(stamp_ns)
     msg.header.frame_id = topics.WORLD_FRAME
     p, q = gt.object_position, gt.object_quaternion
     pose = msg.object_pose

@@ -54,14 +54,11 @@ from coop_msgs.msg import ArmState, ArmStatus, ControllerStatus, JointCommand, W
 
 from coop_estimator.qos import BANK_QOS, LATCHED_QOS, STREAM_QOS
 from coop_estimator.robot_model import RobotModel
+from coop_estimator.ros_values import time_msg
 from coop_estimator.spatial import rpy_to_matrix
 
 GARBAGE = "garbage"  #: frame id of the plant's bad banks (the nodes do not look at it; the recorder does)
 STREAM, BANK, LATCHED = STREAM_QOS, BANK_QOS, LATCHED_QOS  # as the cell offers them
-
-
-def _stamp(ns: int) -> Time:
-    return Time(sec=int(ns // 1_000_000_000), nanosec=int(ns % 1_000_000_000))
 
 
 def _ns(t: Time) -> int:
@@ -130,7 +127,7 @@ def main(argv: list[str]) -> int:
     def arm_state(k: int, seq: int, position: list[float] | None = None, robot_id: int | None = None,
                   stamp_seq: int | None = None) -> ArmState:
         msg = ArmState()
-        msg.header.stamp = _stamp((seq if stamp_seq is None else stamp_seq) * period_ns)
+        msg.header.stamp = time_msg((seq if stamp_seq is None else stamp_seq) * period_ns)
         msg.header.frame_id = f"base_{k}"
         msg.robot_id = k if robot_id is None else robot_id
         msg.seq = seq
@@ -145,7 +142,7 @@ def main(argv: list[str]) -> int:
 
     def bank(sender: int, seq: int, values: list[float], team: int = n) -> WrenchBank:
         msg = WrenchBank()
-        msg.header.stamp = _stamp(seq * period_ns)
+        msg.header.stamp = time_msg(seq * period_ns)
         msg.header.frame_id = GARBAGE  # only garbage banks come from the plant (robots: "world")
         msg.sender_id = sender
         msg.seq = seq
