@@ -181,10 +181,33 @@ class Clik:
         self._v = np.clip(v, -self._v_max, self._v_max).tolist()
         self._a = np.clip(a, -self._a_max, self._a_max).tolist()
 
+    def restart(self, q_dot: Sequence[float], q_ddot: Sequence[float] | None = None) -> None:
+        """:meth:`reset` on Python floats: the laws' per-tick restart from the command the arm
+        applied (~2 us instead of ~20 us; the same clipping, so the same state bit for bit).
+
+        Args:
+            q_dot: n [rad/s] previous command; q_ddot: n [rad/s^2] previous acceleration, or None (zero).
+
+        Raises:
+            ConfigurationError: as :meth:`reset` (a wrong length or a non-finite value is handed to it).
+        """
+        v = list(q_dot)
+        a = [0.0] * self.n if q_ddot is None else list(q_ddot)
+        if len(v) != self.n or len(a) != self.n or not math.isfinite(sum(v) + sum(a)):
+            self.reset(q_dot, q_ddot)  # validates (and names) the bad value; a huge finite one is kept
+            return
+        self._v = [-m if x < -m else (m if x > m else x) for x, m in zip(v, self._vl)]   # np.clip
+        self._a = [-m if x < -m else (m if x > m else x) for x, m in zip(a, self._al)]
+
     @property
     def last_command(self) -> np.ndarray:
         """The previous q_dot (n,) (copy)."""
         return np.array(self._v)
+
+    @property
+    def last_command_floats(self) -> list[float]:
+        """The previous q_dot, n Python floats (copy)."""
+        return list(self._v)
 
     # --------------------------------------------------------------------------- main step
     def step(self, q: np.ndarray, T_base_ee: np.ndarray, J: np.ndarray, pose_ref: np.ndarray,

@@ -62,7 +62,7 @@ from coop_admittance.robot_diagnostics import loop_status, parameter_status
 from coop_admittance.robot_io import RobotIO, TickOutcome
 from coop_admittance.robot_params import SPECS, NodeOptions, build
 from coop_admittance.robot_visuals import RobotVisuals
-from coop_admittance.status_msg import status_msg
+from coop_admittance.status_msg import status_cdr
 from coop_estimator.errors import ConfigurationError
 from coop_estimator.ros import cdr, naming, topics
 from coop_estimator.ros.diagnostics import DiagnosticsPublisher, RateWindow
@@ -142,6 +142,7 @@ class RobotNode(Node):
         self.executor_.add_node(self)
         self.loop = TimedWaitLoop(self.context, hot + self._bank_subs, self.executor_, HOUSEKEEPING_PERIOD_S,
                                   self.stats)
+        self._wake_on_arm = hot  # between ticks only the own arm's messages wake the loop (spin)
         self._seq = self._ticks = 0
         self._last_state = None
         self._calibration = self.controller.startup_bias   # logged once calibrated, then None
@@ -229,7 +230,7 @@ class RobotNode(Node):
         changed = r.state != self._last_state
         if self._ticks % self._status_divisor == 0 or changed:
             sync = self.sync.stats() if hasattr(self.sync, "stats") else None
-            self.status_pub.publish(status_msg(self.controller, self.io, r, t_ns, self._seq, period,
+            self.status_pub.publish(status_cdr(self.controller, self.io, r, t_ns, self._seq, period,
                                                self.options.period_s, sync.dropped_total if sync else 0))
         if changed:
             self.get_logger().info(f"state {r.state.name}" + (f": {r.reason}" if r.reason else ""))
@@ -292,7 +293,10 @@ class RobotNode(Node):
             before = dict(stats.pending)
             t0 = pc()
             stats.loops += 1
-            self.loop.spin_once(self.io.wait_timeout(_IDLE_WAIT_S))
+            # no sample pending: the banks that come meanwhile are taken when the next sample
+            # wakes the loop (before its tick); a pending sample waiting for banks wakes on them too
+            wake = self._wake_on_arm if self.io.pending is None else None
+            self.loop.spin_once(self.io.wait_timeout(_IDLE_WAIT_S), wake)
             busy = sum(stats.pending[k] - before[k] for k in ("take", "callbacks", "housekeeping"))
             stats.pending["wait"] += max(0.0, pc() - t0 - busy)
             if self.io.ready(self._peers_matched):

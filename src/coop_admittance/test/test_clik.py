@@ -225,3 +225,33 @@ def test_error_and_dt_cache_are_exact(panda: RobotModel) -> None:
         np.testing.assert_array_equal(got.error[:3], T_ref[:3, 3] - terms.T_base_ee[:3, 3])
         np.testing.assert_array_equal(got.error[3:], rotation_error(T_ref[:3, :3], terms.T_base_ee[:3, :3]))
         q = q + got.q_dot * dt
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_restart_on_floats_is_reset_bit_for_bit(panda: RobotModel, seed: int) -> None:
+    """Clik.restart (the laws' per-tick path) leaves the state reset leaves: the same next command,
+    bit for bit, from commands and accelerations inside and beyond the limits."""
+    rng = np.random.default_rng(seed)
+    q = panda.limits.position_lower + 0.5 * (panda.limits.position_upper - panda.limits.position_lower)
+    terms = panda.update(q, np.zeros(7))
+    ref = pose_vector(terms.T_base_ee) + rng.normal(0.0, 0.02, 6)
+    a, b = Clik.from_model(panda), Clik.from_model(panda)
+    for _ in range(20):
+        v = rng.normal(0.0, 1.5, 7) * panda.limits.velocity   # some beyond the velocity limit
+        acc = rng.normal(0.0, 1.5, 7) * panda.limits.acceleration if rng.random() < 0.7 else None
+        a.reset(v, acc)
+        b.restart(v.tolist(), None if acc is None else acc.tolist())
+        assert a.last_command_floats == b.last_command_floats
+        ca = a.step(q, terms.T_base_ee, terms.J, ref, np.zeros(6), 1e-3).q_dot
+        cb = b.step(q, terms.T_base_ee, terms.J, ref, np.zeros(6), 1e-3).q_dot
+        assert ca.tobytes() == cb.tobytes()
+
+
+def test_restart_refuses_what_reset_refuses(panda: RobotModel) -> None:
+    clik = Clik.from_model(panda)
+    with pytest.raises(ConfigurationError, match="q_dot"):
+        clik.restart([0.0] * 6 + [float("nan")])
+    with pytest.raises(ConfigurationError, match="q_ddot"):
+        clik.restart([0.0] * 7, [float("inf")] + [0.0] * 6)
+    with pytest.raises(ConfigurationError, match="q_dot"):
+        clik.restart([0.0] * 6)

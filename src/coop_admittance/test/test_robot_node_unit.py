@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 import rclpy
 from builtin_interfaces.msg import Time
-from coop_msgs.msg import ArmState, JointCommand, WrenchBank
+from coop_msgs.msg import ArmState, ControllerStatus, JointCommand, WrenchBank
 from geometry_msgs.msg import WrenchStamped
 from rclpy.parameter import Parameter
 from rclpy.serialization import deserialize_message, serialize_message
@@ -58,7 +58,8 @@ def context(ros_domain):
 def make_node(context, params: dict) -> RobotNode:
     overrides = [Parameter(name, value=value) for name, value in params.items()]
     node = RobotNode(context=context, parameter_overrides=overrides)
-    node.cmd_pub, node.bank_pub, node.status_pub = _Recorder(JointCommand), _Recorder(WrenchBank), _Recorder()
+    node.cmd_pub, node.bank_pub = _Recorder(JointCommand), _Recorder(WrenchBank)
+    node.status_pub = _Recorder(ControllerStatus)
     node.io.gate.matched = True  # no DDS peers here; the start-up matching gate has its own tests
     return node
 
@@ -342,5 +343,73 @@ def test_report_lists_counters_and_the_stages(context) -> None:
         assert set(rep["stage_us"]) == set(node.stats.columns) and set(NODE_STAGES) <= set(rep["stage_us"])
         assert all(v["median"] >= 0.0 for v in rep["stage_us"].values())
         assert rep["stage_us"]["tick"]["median"] > 0.0 and rep["stage_us"]["clik"]["median"] > 0.0
+    finally:
+        node.destroy_node()
+
+
+def test_the_serialized_status_holds_every_field_of_its_tick(context) -> None:
+    """ControllerStatus goes out as CDR bytes written field by field (status_msg.status_cdr): decoded
+    by rclpy, each field is the tick's value (poses as quaternions of their Euler angles), and
+    rclpy writes the decoded message back with the same length (the same alignment; rmw leaves its
+    padding bytes uninitialized, so bytes are not compared)."""
+    from coop_estimator.spatial import quaternion_from_rpy
+
+    node = make_node(context, {**board_team()[1], "status.divisor": 1})
+    raw: list[bytes] = []
+    recorder = node.status_pub
+
+    def keep(msg: object) -> None:
+        raw.append(msg)
+        recorder.publish(msg)
+
+    node.status_pub = type("Keep", (), {"publish": staticmethod(keep)})()
+    results = []
+    io_tick = node.io.tick
+
+    def tick():
+        out = io_tick()
+        results.append(out.result)
+        return out
+
+    node.io.tick = tick
+    try:
+        node._on_bank(0, bank(0, 0))
+        for s in range(1, 6):
+            node._on_arm_state(arm(1, s))
+            node._on_bank(0, bank(0, s))
+            node.tick()
+        assert len(raw) == 5 and all(isinstance(b, bytes) for b in raw)
+        again = serialize_message(deserialize_message(raw[-1], ControllerStatus))  # rclpy's own layout
+        assert len(again) == len(raw[-1]) and deserialize_message(again, ControllerStatus) == recorder.messages[-1]
+        st = recorder.messages[-1]
+        t_ns, r = 5 * DT_NS, results[-1]
+        assert st.header.stamp.sec * 1_000_000_000 + st.header.stamp.nanosec == t_ns and st.header.frame_id == "world"
+        assert (st.robot_id, st.state, st.reason, st.seq) == (1, int(r.state), r.reason, 5)
+
+        def vec(w) -> list[float]:
+            return [w.force.x, w.force.y, w.force.z, w.torque.x, w.torque.y, w.torque.z]
+
+        def pose(p) -> list[float]:
+            o = p.orientation
+            return [p.position.x, p.position.y, p.position.z, o.x, o.y, o.z, o.w]
+
+        def expect_pose(x) -> list[float]:
+            return list(x[:3]) + list(quaternion_from_rpy(x[3:]))
+
+        assert vec(st.own_wrench) == list(r.h_own) and vec(st.object_wrench) == list(r.h_o)
+        assert vec(st.environment_wrench) == list(r.gamma_env) and vec(st.internal_wrench) == list(r.h_int)
+        for field, x in (("object_desired", r.x_od), ("object_reference", r.x_or), ("ee_desired", r.x_di),
+                         ("ee_reference", r.x_ri), ("ee_measured", r.x_ee)):
+            assert pose(getattr(st, field)) == expect_pose(x), field
+        tw = st.object_reference_twist
+        assert [tw.linear.x, tw.linear.y, tw.linear.z, tw.angular.x, tw.angular.y, tw.angular.z] == list(r.xd_or)
+        assert st.compute_time == r.compute_s and st.loop_period > 0.0
+        assert st.loop_jitter == abs(st.loop_period - node.options.period_s)
+        assert list(st.in_neighbours) == [0] and list(st.neighbour_seq) == [node.io.neighbour_seq[0]]
+        assert len(st.neighbour_age) == 1 and 0.0 <= st.neighbour_age[0] < 1e9
+        assert (st.missed_cycles, st.invalid_messages, st.stale_events) == (0, 0, 0)
+        assert st.law == node.controller.config.law and st.command_mode == int(node.controller.command_kind)
+        assert list(st.law_state_names) == list(node.controller.law.STATE_NAMES)
+        assert list(st.law_state) == [float(v) for v in r.law_state]
     finally:
         node.destroy_node()

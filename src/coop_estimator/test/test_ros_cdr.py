@@ -8,7 +8,7 @@ import array
 import numpy as np
 import pytest
 from builtin_interfaces.msg import Time
-from coop_msgs.msg import ArmState, JointCommand, WrenchBank
+from coop_msgs.msg import ArmState, ControllerStatus, JointCommand, WrenchBank
 from rclpy.serialization import deserialize_message, serialize_message
 
 from coop_estimator.ros import cdr as m
@@ -127,6 +127,52 @@ def test_joint_command_writer_matches_rclpy(frame: str, joints: int, mode: int) 
     ref.header.stamp, ref.header.frame_id, ref.robot_id, ref.seq, ref.mode = msg.header.stamp, frame, 3, 2**40 + 1, mode
     ref.values = array.array("d", values)
     assert len(serialize_message(ref)) == len(data)
+
+
+@pytest.mark.parametrize("trial", range(20))
+def test_cdr_writer_writes_what_rclpy_reads(trial: int) -> None:
+    """CdrWriter field by field (a ControllerStatus: strings and sequences of every length from 0,
+    so every alignment case between them) decodes to the message with those values."""
+    rng = np.random.default_rng(100 + trial)
+
+    def text() -> str:
+        return "".join(rng.choice(list("abcdé_")) for _ in range(int(rng.integers(0, 9))))
+
+    def floats(k: int) -> list[float]:
+        return rng.normal(size=k).tolist()
+
+    t_ns = stamp_ns(_time(rng))
+    frame, reason, law = text(), text(), text()
+    robot_id, state, mode = (int(v) for v in rng.integers(0, 256, 3))
+    seq, *counts = (int(v) for v in rng.integers(0, 2**63, 5))
+    geometry, timing = floats(6 * 4 + 7 * 5 + 6), floats(3)
+    k = int(rng.integers(0, 4))
+    ages, neighbours, nseq = floats(k), [int(v) for v in rng.integers(0, 256, k)], [int(v) for v in rng.integers(0, 2**63, k)]
+    names = [text() for _ in range(int(rng.integers(0, 4)))]
+    values = floats(int(rng.integers(0, 4)))
+    w = m.CdrWriter().header(t_ns, frame).u8(robot_id, state).string(reason).u64(seq).f64(*geometry).f64(*timing)
+    w.u64(*counts).f64_seq(ages).u8_seq(neighbours).u64_seq(nseq).string(law).u8(mode)
+    got = deserialize_message(w.string_seq(names).f64_seq(values).bytes(), ControllerStatus)
+    assert stamp_ns(got.header.stamp) == t_ns and got.header.frame_id == frame
+    assert (got.robot_id, got.state, got.reason, got.seq) == (robot_id, state, reason, seq)
+    g = iter(geometry)
+    for field in ("own_wrench", "object_wrench", "environment_wrench", "internal_wrench"):
+        assert wrench_array(getattr(got, field)).tolist() == [next(g) for _ in range(6)], field
+    for field in ("object_desired", "object_reference"):
+        p = getattr(got, field)
+        assert [p.position.x, p.position.y, p.position.z, p.orientation.x, p.orientation.y, p.orientation.z,
+                p.orientation.w] == [next(g) for _ in range(7)], field
+    tw = got.object_reference_twist
+    assert [tw.linear.x, tw.linear.y, tw.linear.z, tw.angular.x, tw.angular.y, tw.angular.z] == [next(g) for _ in range(6)]
+    for field in ("ee_desired", "ee_reference", "ee_measured"):
+        p = getattr(got, field)
+        assert [p.position.x, p.position.y, p.position.z, p.orientation.x, p.orientation.y, p.orientation.z,
+                p.orientation.w] == [next(g) for _ in range(7)], field
+    assert [got.loop_period, got.loop_jitter, got.compute_time] == timing
+    assert [got.missed_cycles, got.dropped_messages, got.invalid_messages, got.stale_events] == counts
+    assert list(got.neighbour_age) == ages and list(got.in_neighbours) == neighbours
+    assert list(got.neighbour_seq) == nseq and got.law == law and got.command_mode == mode
+    assert list(got.law_state_names) == names and list(got.law_state) == values
 
 
 def test_malformed_bytes_raise_cdr_error() -> None:

@@ -130,7 +130,7 @@ class AdmittanceLaw:
         self._filters_live = False
         self._phi_ee: tuple[float, float, float] | None = None  # phi of the last x_di (branch reference)
         self._applied = np.zeros(context.model.n)  # the last command the arm applied, as far as known
-        self._applied_prev: tuple[int, np.ndarray] | None = None  # (seq, applied) of the previous sample
+        self._applied_prev: tuple[int, list[float]] | None = None  # (seq, applied) of the previous sample
         wd = config.internal_wrench_desired
         self._h_int_d = None if wd is None else wd.tolist()
         self._blend = StartupBlend(config.ramp_s) if config.ramp_s > 0.0 else None
@@ -288,13 +288,17 @@ class AdmittanceLaw:
             self._applied = self.clik.last_command
             return
         if applied is not None and len(applied) == n and self._velocity_arm:
-            v = np.array(applied, dtype=float)
+            v = _floats(applied)
             prev = self._applied_prev
-            a = (v - prev[1]) / self.context.dt if prev is not None and prev[0] == sample.seq - 1 else None
+            if prev is not None and prev[0] == sample.seq - 1:
+                dt_hw = self.context.dt
+                a = [(x - p) / dt_hw for x, p in zip(v, prev[1])]
+            else:
+                a = None
             self._applied_prev = (sample.seq, v)
-            if not np.array_equal(v, self.clik.last_command):
+            if v != self.clik.last_command_floats:
                 counters["lost_commands"] += 1
-            self.clik.reset(v, a)
+            self.clik.restart(v, a)
             self._applied = v
             return
         self._applied_prev = None
@@ -306,6 +310,11 @@ class AdmittanceLaw:
             self.clik.reset(self.clik.last_command)
         self._applied = self.clik.last_command
 
+
+
+def _floats(values: object) -> list[float]:
+    """A sample's vector as Python floats (an ndarray's ``tolist``; any other sequence element-wise)."""
+    return values.tolist() if isinstance(values, np.ndarray) else [float(x) for x in values]  # type: ignore[union-attr]
 
 
 def _same(a: object, b: object) -> bool:

@@ -268,10 +268,10 @@ class VariableAdmittanceLaw:
         on a set-point arm the previous velocity is unknown, so only gaps and lost commands count)."""
         applied = sample.applied
         if applied is not None and len(applied) == self.context.model.n and self._velocity_arm:
-            v = np.array(applied, dtype=float)
-            if not np.array_equal(v, self.clik.last_command):
+            v = applied.tolist() if isinstance(applied, np.ndarray) else [float(x) for x in applied]
+            if v != self.clik.last_command_floats:
                 self._counters["lost_commands"] += 1
-            self.clik.reset(v)
+            self.clik.restart(v)
             self._applied = v
             return
         if sample.previous_command_lost:

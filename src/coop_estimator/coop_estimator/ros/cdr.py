@@ -7,7 +7,8 @@ structs costs more than the middleware's own work for these small messages):
   are read in place by :func:`arm_state_view` / :func:`wrench_bank_view` into read-only views whose
   arrays point into the received buffer;
 * out: :class:`JointCommandWriter` / :class:`WrenchBankWriter` fill a pre-serialized template at
-  fixed offsets and ``publish()`` the bytes.
+  fixed offsets and ``publish()`` the bytes; :class:`CdrWriter` writes a message with variable
+  strings and sequences field by field (the robot's ``ControllerStatus``).
 
 Wire format: ROS 2's default (rmw_fastrtps) plain CDR, little endian: the 4-byte encapsulation
 header ``00 01 00 00``, then the fields in declaration order, each primitive aligned to its size
@@ -243,6 +244,79 @@ class _Template:
         at = len(self.buf)
         self.buf += bytes(n)
         return at
+
+
+class CdrWriter:
+    """A serialized message written field by field in declaration order (variable strings and
+    sequences: the messages that do not fit a fixed :class:`_Template`, e.g. ``ControllerStatus``).
+
+    Each ``put`` appends one field with its CDR alignment (relative to the payload, after the
+    4-byte encapsulation header); :meth:`bytes` returns the message. Runs of fixed-size fields of
+    one type (a ``geometry_msgs/Pose`` is 7 float64) go in one :meth:`f64` / :meth:`u64` call.
+    """
+
+    __slots__ = ("buf",)
+
+    def __init__(self) -> None:
+        self.buf = bytearray(CDR_LE)
+
+    def _align(self, n: int) -> None:
+        pad = (4 - len(self.buf)) % n  # (-(len - 4)) mod n: the payload starts after the 4-byte header
+        if pad:
+            self.buf += bytes(pad)
+
+    def header(self, stamp_ns: int, frame_id: str) -> "CdrWriter":
+        """``std_msgs/Header``: stamp (int32 sec, uint32 nanosec) of ``stamp_ns`` [ns], frame id."""
+        self._align(4)
+        self.buf += _I32_U32.pack(stamp_ns // 1_000_000_000, stamp_ns % 1_000_000_000)
+        return self.string(frame_id)
+
+    def u8(self, *values: int) -> "CdrWriter":
+        self.buf += bytes(values)
+        return self
+
+    def u64(self, *values: int) -> "CdrWriter":
+        self._align(8)
+        self.buf += struct.pack(f"<{len(values)}Q", *values)
+        return self
+
+    def f64(self, *values: float) -> "CdrWriter":
+        self._align(8)
+        self.buf += struct.pack(f"<{len(values)}d", *values)
+        return self
+
+    def string(self, text: str) -> "CdrWriter":
+        raw = text.encode("utf-8")
+        self._align(4)
+        self.buf += _U32.pack(len(raw) + 1)
+        self.buf += raw
+        self.buf.append(0)
+        return self
+
+    def f64_seq(self, values: list[float]) -> "CdrWriter":
+        self._align(4)
+        self.buf += _U32.pack(len(values))
+        return self.f64(*values) if values else self
+
+    def u64_seq(self, values: list[int]) -> "CdrWriter":
+        self._align(4)
+        self.buf += _U32.pack(len(values))
+        return self.u64(*values) if values else self
+
+    def u8_seq(self, values: list[int]) -> "CdrWriter":
+        self._align(4)
+        self.buf += _U32.pack(len(values))
+        return self.u8(*values)
+
+    def string_seq(self, texts: list[str]) -> "CdrWriter":
+        self._align(4)
+        self.buf += _U32.pack(len(texts))
+        for text in texts:
+            self.string(text)
+        return self
+
+    def bytes(self) -> bytes:
+        return bytes(self.buf)
 
 
 class _Writer:

@@ -49,8 +49,15 @@ class WaitLoop:
         self._ws = _rclpy.WaitSet(len(self._subs), 0, 0, 0, len(self._services), 0, context.handle)
         self.messages = 0  #: messages and requests handled since construction
 
-    def spin_once(self, timeout_s: float) -> int:
+    def spin_once(self, timeout_s: float, wake: Sequence[Any] | None = None) -> int:
         """Wait up to ``timeout_s`` [s] for an input, then handle every queued one; returns their number.
+
+        Args:
+            timeout_s: [s] the longest wait.
+            wake: the subscriptions whose messages end the wait (default: every one). The others
+                are still drained after it: a robot node that only needs its teammates' banks
+                when its next arm sample is there waits on the arm alone and takes the banks
+                queued meanwhile in the same wake-up (one wake-up per cycle instead of two).
 
         Housekeeping runs first when it is due, so a quiet hot path still serves the node's services.
         """
@@ -61,7 +68,7 @@ class WaitLoop:
                 self._executor.spin_once(timeout_sec=0.0)
         ws = self._ws
         ws.clear_entities()
-        for sub in self._subs:
+        for sub in self._subs if wake is None else wake:
             ws.add_subscription(sub.handle)
         for srv in self._services:
             ws.add_service(srv.handle)
