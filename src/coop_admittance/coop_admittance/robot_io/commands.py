@@ -15,6 +15,8 @@ A command that had to be changed is counted (``clipped``).
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from coop_admittance.records import CommandKind
@@ -38,6 +40,7 @@ class CommandGuard:
         else:
             bound = np.array(limits.velocity if kind is CommandKind.VELOCITY else limits.torque)
             self._lo, self._hi = -bound, bound
+        self._lol, self._hil = self._lo.tolist(), self._hi.tolist()
         self.clipped = 0  #: commands changed by the guard
 
     def values(self, cmd: np.ndarray | None) -> np.ndarray | None:
@@ -51,7 +54,14 @@ class CommandGuard:
         elif self._hold_last:
             safe = np.clip(np.where(np.isfinite(cmd), cmd, self._last), self._lo, self._hi)
             self._last = safe
-        elif np.isfinite(cmd).all():  # the usual case: nan_to_num would return the same values, slower
+        elif isinstance(cmd, np.ndarray) and math.isfinite(sum(v := cmd.tolist())):
+            # the usual case, on Python floats (a finite sum proves every entry finite): the same
+            # values as np.clip, a third of its cost for 6-7 joints
+            safe_l = [lo if x < lo else (hi if x > hi else x) for x, lo, hi in zip(v, self._lol, self._hil)]
+            if safe_l != v:
+                self.clipped += 1
+            return np.array(safe_l)
+        elif np.isfinite(cmd).all():  # (a finite command whose sum overflows)
             safe = np.clip(cmd, self._lo, self._hi)
         else:
             safe = np.clip(np.nan_to_num(cmd, nan=0.0, posinf=0.0, neginf=0.0), self._lo, self._hi)
