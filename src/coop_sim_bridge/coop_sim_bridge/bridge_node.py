@@ -40,7 +40,7 @@ import sys
 import time
 from collections import Counter
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any, Callable, Sequence
 
 import numpy as np
 from coop_msgs.msg import ArmState, ArmStatus, GroundTruth, JointCommand
@@ -208,9 +208,15 @@ class BridgeNode(Node):
                 self._publish_status(k, out.stamp_ns)
 
     # ------------------------------------------------------------ loops
-    def _spin(self, timeout: float) -> None:
-        """Handle the inputs that arrive within ``timeout`` [s] (commands, reset requests)."""
-        self._waiter.spin_once(timeout)
+    def _spin(self, timeout: float, pending: Sequence[int] | None = None) -> None:
+        """Handle the inputs that arrive within ``timeout`` [s] (commands, reset requests).
+
+        ``pending``: the arms whose commands the step still waits for; only the last one's command
+        (or a service request) ends the wait, and every command queued by then is taken in the same
+        wake-up: the answers of a team come within a fraction of a period of each other, so this
+        saves most of the wake-ups that one per command would cost (each a few tens of us of CPU
+        and a context switch on a machine whose cores the robot nodes need)."""
+        self._waiter.spin_once(timeout, None if not pending else [self._cmd_subs[pending[-1]]])
 
     def _unmatched(self) -> list[int]:
         """Arms whose state has no subscriber or whose command topic has no publisher."""
@@ -309,7 +315,7 @@ class BridgeNode(Node):
                 if remaining <= 0.0:
                     self._timeouts += 1
                     break
-                self._spin(min(remaining, 0.05))
+                self._spin(min(remaining, 0.05), pending)
             self._publish_outputs(cell.finish_step(), step)
 
     def _run_realtime(self) -> None:
@@ -341,11 +347,11 @@ class BridgeNode(Node):
             step = cell.step_index
             self._publish_states(cell.begin_step())
             deadline = max(next_pub + period, now + _MIN_WINDOW * period)
-            while cell.waiting_for() and not self._stop():
+            while (pending := cell.waiting_for()) and not self._stop():
                 remaining = deadline - time.monotonic()
                 if remaining <= 0.0:
                     break
-                self._spin(remaining)
+                self._spin(remaining, pending)
             self._publish_outputs(cell.finish_step(), step)
             next_pub = deadline
 
