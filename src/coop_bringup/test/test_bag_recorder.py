@@ -100,3 +100,50 @@ def test_recorder_loop_with_qos_override_in_process(ros_domain, tmp_path):
         assert ((a["log_time"] > before - 10**10) & (a["log_time"] <= time.time_ns())).all()  # receive time
         offered = reader.topics["/rec/b"].offered_qos_profiles
         assert [(q.reliability, q.durability) for q in offered] == [("reliable", "transient_local")]
+
+
+@pytest.mark.integration
+def test_messages_queued_while_the_recorder_sleeps_or_stops_are_all_written(ros_domain, tmp_path):
+    """take_interval: the loop sleeps between takes so that one wake-up takes many messages; what
+    arrives during the last sleep, or as the stop comes, is taken before the bag closes."""
+    import rclpy
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
+    from rclpy.signals import SignalHandlerOptions
+
+    from coop_bringup.bag.recorder import Recorder
+    from coop_bringup.msgtools import import_type
+
+    context = rclpy.Context()
+    rclpy.init(context=context, domain_id=ros_domain.domain_id, signal_handler_options=SignalHandlerOptions.NO)
+    try:
+        pub_node = rclpy.create_node("burst_pub", context=context)
+        rec_node = rclpy.create_node("burst_rec", context=context, start_parameter_services=False)
+        wb = import_type("coop_msgs/msg/WrenchBank")
+        pub = pub_node.create_publisher(wb, "/rec/burst", QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE))
+        recorder = Recorder(rec_node, RecorderConfig(output=tmp_path / "bag", topics=("/rec/burst",),
+                                                     take_interval=0.02))
+        deadline = time.monotonic() + 20
+        while time.monotonic() < deadline and (not recorder.entries or pub.get_subscription_count() < 1):
+            recorder.discover()
+            time.sleep(0.05)
+        sent = 0
+
+        def publish_then_maybe_stop() -> bool:  # 10 messages before each loop iteration, 30 iterations
+            nonlocal sent
+            for _ in range(10):
+                m = wb()
+                m.seq = sent
+                pub.publish(m)
+                sent += 1
+            if sent < 300 and time.monotonic() < deadline:
+                return False
+            time.sleep(0.2)  # the last 10 arrive meanwhile: only the take after the loop writes them
+            return True
+
+        recorder.run(publish_then_maybe_stop)
+        result = recorder.close()
+    finally:
+        rclpy.try_shutdown(context=context)
+    assert sent == 300 and result.per_topic["/rec/burst"] == 300
+    with BagReader(tmp_path / "bag") as reader:
+        assert list(reader.arrays("/rec/burst", ["seq"])["seq"]) == list(range(300))
