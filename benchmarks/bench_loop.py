@@ -122,6 +122,10 @@ def main() -> int:
     ap.add_argument("--tick-reps", type=int, default=2000, help="ticks of the controller alone (the ratio's divisor)")
     ap.add_argument("--only", nargs="*", default=None, choices=("lockstep", "recorder", "realtime", "pinned"),
                     help="run only these parts (quick A/B comparisons; the other keys are then null)")
+    ap.add_argument("--thread-priority", type=int, default=50,
+                    help="thread_priority (SCHED_FIFO) of the robot nodes' and the bridge's control threads in the "
+                         "realtime runs, as libfranka / ros2_control run theirs (0: the normal scheduler; lockstep "
+                         "runs always use the normal one)")
     ap.add_argument("--profile-robot0", default=None,
                     help="cProfile robot 0 of the lockstep run into this file (slows it: not for the figures)")
     args = ap.parse_args()
@@ -153,19 +157,20 @@ def main() -> int:
         parts = set(args.only or ("lockstep", "recorder", "realtime", "pinned"))
         lock = go("lockstep", "lockstep", args.lockstep_s, 1.0, profile=args.profile_robot0) if "lockstep" in parts else None
         lock_rec = go("lockstep_recorder", "lockstep", args.lockstep_s, 1.0, recorder=True) if "recorder" in parts else None
-        rt1 = go("realtime_1", "realtime", args.realtime_s, 1.0) if "realtime" in parts else None
+        prio = args.thread_priority
+        rt1 = go("realtime_1", "realtime", args.realtime_s, 1.0, thread_priority=prio) if "realtime" in parts else None
         sweep = [rt1] if rt1 else []
         highest = None if rt1 is None else 1.0 if loop_run.holds(rt1, ON_TIME) else 0.0
         if highest == 0.0:
             for f in sorted(x for x in args.factors if x < 1.0):
-                r = go(f"realtime_{f:g}", "realtime", args.realtime_s, f)
+                r = go(f"realtime_{f:g}", "realtime", args.realtime_s, f, thread_priority=prio)
                 sweep.append(r)
                 if not loop_run.holds(r, ON_TIME):
                     break
                 highest = f
         pinned_aff = ({"robot_0": {cpus[0]}, **{n: {cpus[1]} for n in ("robot_1", "robot_2", "bridge")}}
                       if len(cpus) >= 2 else None)
-        pinned = (go("pinned_realtime_1", "realtime", args.pinned_s, 1.0, affinity=pinned_aff)
+        pinned = (go("pinned_realtime_1", "realtime", args.pinned_s, 1.0, affinity=pinned_aff, thread_priority=prio)
                   if pinned_aff and "pinned" in parts else None)
         failed = [(tag, n, c) for tag, r in runs.items() for n, c in r["exit_codes"].items() if c != 0]
         if failed:  # keep the logs of a failed run

@@ -37,7 +37,7 @@ def _pin(cpus: set[int] | None):
 
 def run(scenario: Any, case: str, mode: str, sim_s: float, factor: float, tmp: Path, env: dict[str, str],
         timeout_s: float, recorder: bool = False, affinity: dict[str, set[int]] | None = None,
-        tag: str | None = None, profile: str | None = None) -> dict[str, Any]:
+        tag: str | None = None, profile: str | None = None, thread_priority: int = 0) -> dict[str, Any]:
     """One run of the bridge and every robot node (and the recorder if ``recorder``).
 
     Args:
@@ -46,6 +46,8 @@ def run(scenario: Any, case: str, mode: str, sim_s: float, factor: float, tmp: P
         tag: the run's directory name under ``tmp`` (default ``<mode>_<factor>``).
         profile: a file for robot 0's cProfile statistics (it then runs under ``python -m cProfile``,
             which costs it time: for finding where the time goes, not for the figures).
+        thread_priority: the robot nodes' and the bridge's ``thread_priority`` (SCHED_FIFO of their
+            control threads; 0: the normal scheduler).
     """
     from coop_bringup.ros2_run import command
     from coop_bringup.scenario import ros_params_file
@@ -75,6 +77,7 @@ def run(scenario: Any, case: str, mode: str, sim_s: float, factor: float, tmp: P
         for k in range(scenario.n_robots):
             params = scenario.robot_parameters(k, case, mode=mode)
             params["stats_file"] = str(d / f"robot_{k}.json")
+            params["thread_priority"] = thread_priority
             pf = d / f"robot_{k}.yaml"
             pf.write_text(ros_params_file(f"/robot_{k}/controller", params))
             argv = command("coop_admittance", "robot_node",
@@ -84,6 +87,7 @@ def run(scenario: Any, case: str, mode: str, sim_s: float, factor: float, tmp: P
             start(f"robot_{k}", argv)
         bridge = scenario.bridge_parameters(scene, mode=mode, duration_s=sim_s, stats_file=str(d / "bridge.json"),
                                             realtime_factor=factor, start_timeout_s=60.0)
+        bridge["thread_priority"] = thread_priority
         if recorder:
             bridge["start_recorders"] = 1  # the first step waits for the recorder (as the experiment does)
         bf = d / "bridge.yaml"
@@ -114,7 +118,12 @@ def run(scenario: Any, case: str, mode: str, sim_s: float, factor: float, tmp: P
                     pass
         for f in logs.values():
             f.close()
-    return _statistics(scenario, d, mode, sim_s, factor, rc, cpu, samples, t_exit, affinity)
+    out = _statistics(scenario, d, mode, sim_s, factor, rc, cpu, samples, t_exit, affinity)
+    out["thread_priority"] = thread_priority
+    if thread_priority:  # whether each process could use SCHED_FIFO (its log line)
+        out["thread_priority_applied"] = {name: "on SCHED_FIFO priority" in (d / f"{name}.log").read_text()
+                                          for name in procs if name != "recorder"}
+    return out
 
 
 def _statistics(scenario: Any, d: Path, mode: str, sim_s: float, factor: float, rc: dict[str, int],

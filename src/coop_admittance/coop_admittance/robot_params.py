@@ -175,6 +175,9 @@ SPECS: tuple[ParamSpec, ...] = (
     ParamSpec("status.divisor", "int", 10, "Publish the ControllerStatus every this many ticks.", low=1, high=100000),
     ParamSpec("stats_file", "string", "", "If set, a JSON file written at exit: counters, invalid inputs by "
               "reason and the wall time of every stage of the loop (benchmark)."),
+    ParamSpec("thread_priority", "int", 0, "SCHED_FIFO priority of the control thread (1-99, as libfranka and "
+              "ros2_control run theirs; needs root, CAP_SYS_NICE or an rtprio limit, else a warning); 0: the "
+              "normal scheduler.", low=0, high=99),
 ) + torque_params.SPECS + startup_params.SPECS
 
 # The ROS-tool parameters and the ones a running node applies (issue 16): robot_params_live.py.
@@ -206,6 +209,7 @@ class NodeOptions:
     status_divisor: int
     stale_timeout_s: float
     stats_file: str
+    thread_priority: int = 0
     link: object = None  #: coop_admittance.robot_io.links.LinkConfig of the emulated links, or None
     periods_s: tuple[float, ...] = ()
 
@@ -308,7 +312,7 @@ def build(values: dict) -> tuple[ControllerConfig, NodeOptions]:
                           sync_policy=v["sync.policy"], sync_slop_s=v["sync.slop_s"],
                           sync_queue_size=v["sync.queue_size"], sync_implementation=v["sync.implementation"],
                           status_divisor=v["status.divisor"], stale_timeout_s=v["consensus.stale_timeout_s"],
-                          stats_file=v["stats_file"], periods_s=_periods(v, n),
+                          stats_file=v["stats_file"], thread_priority=v["thread_priority"], periods_s=_periods(v, n),
                           link=link_params.link_config(v, i, graph.in_neighbours(i), dt))
     if options.link is not None and options.link.active and options.sync_policy == "latest":
         raise ConfigurationError("sync.policy", "latest", "'exact' or 'approximate' when link.* emulates lossy "

@@ -47,6 +47,10 @@ PARAMS: tuple[ParamSpec, ...] = (
               low=0.0, high=3600.0),
     ParamSpec("stats_file", "string", "",
               "if set, a JSON file written at exit: steps, sim/wall time, pacing statistics, per-arm counters"),
+    ParamSpec("thread_priority", "int", 0,
+              "SCHED_FIFO priority of the stepping thread (1-99; the hardware's own controllers run real time; "
+              "needs root, CAP_SYS_NICE or an rtprio limit, else a warning); 0: the normal scheduler",
+              low=0, high=99),
 )
 
 
