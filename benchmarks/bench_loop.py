@@ -22,8 +22,9 @@ runs[].on_time_fraction_bridge: exact while the arm is OK, meaningless after a f
 Writes <out>/loop.json; the issue-14 keys each as {value, target, reached} plus the figures beside:
 
     node_cpu_over_tick                    worst robot, lockstep run: CPU (all threads) per control cycle
-                                          of its process / its controller tick's median wall time in
-                                          the same run (target <= 3; also <= 350 us absolute)
+                                          of its process / the controller tick measured alone in this
+                                          benchmark run (median CPU, tick_alone) (target <= 3; also
+                                          <= 350 us absolute)
     bridge_step_over_mj_step              in-process lockstep step, 3 arms / its mj_step1 + mj_step2, CPU
                                           time of the same steps (target <= 3)
     lockstep_realtime_factor_with_recorder  sim s / wall s in lockstep with the recorder (target >= 1.0)
@@ -34,6 +35,11 @@ Writes <out>/loop.json; the issue-14 keys each as {value, target, reached} plus 
                                           capacity (cores x 1 ms): the proof when 2 cores cannot carry it
 
 and the issue-5 figures (lockstep_realtime_factor, realtime_effective_rate_hz, stage_us, ...).
+
+The realtime runs (3, 4) run every node's threads on SCHED_FIFO ``--thread-priority`` (default 50,
+the nodes' ``thread_priority`` parameter), as a lab runs libfranka's or ros2_control's control
+loops; ``--thread-priority 0`` measures them on the normal scheduler. Lockstep runs always use
+the normal scheduler.
 
     python benchmarks/bench_loop.py --out out/bench [--lockstep-s 2] [--realtime-s 20] [--pinned-s 10]
         [--factors 0.25 0.5 0.75]
@@ -206,13 +212,17 @@ def main() -> int:
             bridge_view=get(pinned, "on_time_fraction_bridge", 0),
             response_within_1ms=get(pinned, "robots", 0, "response_within_period"),
             arm_codes=get(pinned, "arm_codes"), others=get(pinned, "on_time_fraction"),
-            bridge_overruns=get(pinned, "bridge", "pacing", "overruns"),
+            bridge_overruns=get(pinned, "bridge", "pacing", "overruns"), thread_priority=args.thread_priority,
             cpu_us_per_cycle=get(pinned, "cpu_us_per_cycle_running")),
         "realtime_on_time_fraction": _key("realtime_on_time_fraction",
                                           min(rt1["on_time_fraction"]) if rt1 else None,
                                           per_arm=get(rt1, "on_time_fraction"), arm_codes=get(rt1, "arm_codes"),
+                                          bridge_view=get(rt1, "on_time_fraction_bridge"),
+                                          response_within_1ms=[r["response_within_period"] for r in rt1["robots"]]
+                                          if rt1 else None, thread_priority=args.thread_priority,
                                           sim_s=args.realtime_s),
         "realtime_highest_factor_20s": _key("realtime_highest_factor_20s", highest, sim_s=args.realtime_s,
+                                            thread_priority=args.thread_priority,
                                             tried=[r["realtime_factor_requested"] for r in sweep]),
         "cpu_budget": {"run": "realtime_1", "us_per_cycle": budget,
                        "note": "CPU of every process per 1 ms cycle, all threads (name/main: the Python thread); "
