@@ -330,14 +330,19 @@ def test_lockstep_waits_for_every_wrist_reading_published_before_the_sample(cont
         node.destroy_node()
 
 
+def run_with_robot_0(node: RobotNode, ticks: int) -> None:
+    """Robot 1 of the board team ticks samples 1..ticks, hearing robot 0's bank before each."""
+    node._on_bank(0, bank(0, 0))
+    for s in range(1, ticks + 1):
+        node._on_arm_state(arm(1, s))
+        node._on_bank(0, bank(0, s))
+        node.tick()
+
+
 def test_report_lists_counters_and_the_stages(context) -> None:
     node = make_node(context, {**board_team()[1], "stats_file": "/dev/null"})
     try:
-        node._on_bank(0, bank(0, 0))
-        for s in range(1, 30):
-            node._on_arm_state(arm(1, s))
-            node._on_bank(0, bank(0, s))
-            node.tick()
+        run_with_robot_0(node, 29)
         rep = node.report()
         assert rep["ticks"] == 29 and rep["state"] == "RUNNING" and rep["robot_id"] == 1
         assert set(rep["stage_us"]) == set(node.stats.columns) and set(NODE_STAGES) <= set(rep["stage_us"])
@@ -373,11 +378,7 @@ def test_the_serialized_status_holds_every_field_of_its_tick(context) -> None:
 
     node.io.tick = tick
     try:
-        node._on_bank(0, bank(0, 0))
-        for s in range(1, 6):
-            node._on_arm_state(arm(1, s))
-            node._on_bank(0, bank(0, s))
-            node.tick()
+        run_with_robot_0(node, 5)
         assert len(raw) == 5 and all(isinstance(b, bytes) for b in raw)
         again = serialize_message(deserialize_message(raw[-1], ControllerStatus))  # rclpy's own layout
         assert len(again) == len(raw[-1]) and deserialize_message(again, ControllerStatus) == recorder.messages[-1]

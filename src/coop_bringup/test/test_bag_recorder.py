@@ -49,50 +49,57 @@ def test_declared_parameters():
     assert {"output", "topics", "regex", "qos_profile_overrides_path", "chunk_size", "chunk_interval"} <= set(names)
 
 
-@pytest.mark.integration
-def test_recorder_loop_with_qos_override_in_process(ros_domain, tmp_path):
-    """Discovery, the override of the adapted request, the wait-set loop and the timestamps."""
+@pytest.fixture
+def two_nodes(ros_domain):
+    """A publishing node and the recorder's node in their own rclpy context (this test's domain)."""
     import rclpy
-    from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
     from rclpy.signals import SignalHandlerOptions
-
-    from coop_bringup.bag.recorder import Recorder
-    from coop_bringup.msgtools import import_type
 
     context = rclpy.Context()
     rclpy.init(context=context, domain_id=ros_domain.domain_id, signal_handler_options=SignalHandlerOptions.NO)
     try:
-        pub_node = rclpy.create_node("probe_pub", context=context)
-        rec_node = rclpy.create_node("probe_rec", context=context, start_parameter_services=False)
-        wb = import_type("coop_msgs/msg/WrenchBank")
-        offer = QoSProfile(depth=50, reliability=ReliabilityPolicy.RELIABLE,
-                           durability=DurabilityPolicy.TRANSIENT_LOCAL)
-        pub_a = pub_node.create_publisher(wb, "/rec/a", offer)
-        pub_b = pub_node.create_publisher(import_type("std_msgs/msg/String"), "/rec/b", offer)
-        for i in range(20):  # transient_local: a late-joining reliable subscription still gets them
-            m = wb()
-            m.seq = i
-            m.header.stamp.sec, m.header.stamp.nanosec = 100 + i, 5
-            pub_a.publish(m)
-        cfg = RecorderConfig(output=tmp_path / "bag", topics=("/rec/a", "/rec/b"),
-                             qos_overrides={"/rec/b": {"reliability": "best_effort", "depth": 7}})
-        recorder = Recorder(rec_node, cfg)
-        deadline = time.monotonic() + 20
-        while time.monotonic() < deadline and len(recorder.entries) < 2:
-            recorder.discover()
-            time.sleep(0.05)
-        assert set(recorder.entries) == {"/rec/a", "/rec/b"}
-        subs = {t: rec_node.get_subscriptions_info_by_topic(t)[0].qos_profile for t in ("/rec/a", "/rec/b")}
-        assert (subs["/rec/a"].reliability, subs["/rec/a"].durability) == (ReliabilityPolicy.RELIABLE,
-                                                                           DurabilityPolicy.TRANSIENT_LOCAL)
-        assert subs["/rec/b"].reliability == ReliabilityPolicy.BEST_EFFORT  # the override won
-        before = time.time_ns()
-        recorder.run(lambda: recorder.entries["/rec/a"].count >= 20 or time.monotonic() > deadline)
-        result = recorder.close()
-        assert result.per_topic["/rec/a"] == 20
-        assert pub_b.get_subscription_count() == 1
+        yield (rclpy.create_node("probe_pub", context=context),
+               rclpy.create_node("probe_rec", context=context, start_parameter_services=False))
     finally:
         rclpy.try_shutdown(context=context)
+
+
+@pytest.mark.integration
+def test_recorder_loop_with_qos_override_in_process(two_nodes, tmp_path):
+    """Discovery, the override of the adapted request, the wait-set loop and the timestamps."""
+    from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+
+    from coop_bringup.bag.recorder import Recorder
+    from coop_bringup.msgtools import import_type
+
+    pub_node, rec_node = two_nodes
+    wb = import_type("coop_msgs/msg/WrenchBank")
+    offer = QoSProfile(depth=50, reliability=ReliabilityPolicy.RELIABLE,
+                       durability=DurabilityPolicy.TRANSIENT_LOCAL)
+    pub_a = pub_node.create_publisher(wb, "/rec/a", offer)
+    pub_b = pub_node.create_publisher(import_type("std_msgs/msg/String"), "/rec/b", offer)
+    for i in range(20):  # transient_local: a late-joining reliable subscription still gets them
+        m = wb()
+        m.seq = i
+        m.header.stamp.sec, m.header.stamp.nanosec = 100 + i, 5
+        pub_a.publish(m)
+    cfg = RecorderConfig(output=tmp_path / "bag", topics=("/rec/a", "/rec/b"),
+                         qos_overrides={"/rec/b": {"reliability": "best_effort", "depth": 7}})
+    recorder = Recorder(rec_node, cfg)
+    deadline = time.monotonic() + 20
+    while time.monotonic() < deadline and len(recorder.entries) < 2:
+        recorder.discover()
+        time.sleep(0.05)
+    assert set(recorder.entries) == {"/rec/a", "/rec/b"}
+    subs = {t: rec_node.get_subscriptions_info_by_topic(t)[0].qos_profile for t in ("/rec/a", "/rec/b")}
+    assert (subs["/rec/a"].reliability, subs["/rec/a"].durability) == (ReliabilityPolicy.RELIABLE,
+                                                                       DurabilityPolicy.TRANSIENT_LOCAL)
+    assert subs["/rec/b"].reliability == ReliabilityPolicy.BEST_EFFORT  # the override won
+    before = time.time_ns()
+    recorder.run(lambda: recorder.entries["/rec/a"].count >= 20 or time.monotonic() > deadline)
+    result = recorder.close()
+    assert result.per_topic["/rec/a"] == 20
+    assert pub_b.get_subscription_count() == 1
     with BagReader(tmp_path / "bag") as reader:
         a = reader.arrays("/rec/a", ["seq", "header.stamp"])
         assert list(a["seq"]) == list(range(20))
@@ -103,47 +110,39 @@ def test_recorder_loop_with_qos_override_in_process(ros_domain, tmp_path):
 
 
 @pytest.mark.integration
-def test_messages_queued_while_the_recorder_sleeps_or_stops_are_all_written(ros_domain, tmp_path):
+def test_messages_queued_while_the_recorder_sleeps_or_stops_are_all_written(two_nodes, tmp_path):
     """take_interval: the loop sleeps between takes so that one wake-up takes many messages; what
     arrives during the last sleep, or as the stop comes, is taken before the bag closes."""
-    import rclpy
     from rclpy.qos import QoSProfile, ReliabilityPolicy
-    from rclpy.signals import SignalHandlerOptions
 
     from coop_bringup.bag.recorder import Recorder
     from coop_bringup.msgtools import import_type
 
-    context = rclpy.Context()
-    rclpy.init(context=context, domain_id=ros_domain.domain_id, signal_handler_options=SignalHandlerOptions.NO)
-    try:
-        pub_node = rclpy.create_node("burst_pub", context=context)
-        rec_node = rclpy.create_node("burst_rec", context=context, start_parameter_services=False)
-        wb = import_type("coop_msgs/msg/WrenchBank")
-        pub = pub_node.create_publisher(wb, "/rec/burst", QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE))
-        recorder = Recorder(rec_node, RecorderConfig(output=tmp_path / "bag", topics=("/rec/burst",),
-                                                     take_interval=0.02))
-        deadline = time.monotonic() + 20
-        while time.monotonic() < deadline and (not recorder.entries or pub.get_subscription_count() < 1):
-            recorder.discover()
-            time.sleep(0.05)
-        sent = 0
+    pub_node, rec_node = two_nodes
+    wb = import_type("coop_msgs/msg/WrenchBank")
+    pub = pub_node.create_publisher(wb, "/rec/burst", QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE))
+    recorder = Recorder(rec_node, RecorderConfig(output=tmp_path / "bag", topics=("/rec/burst",),
+                                                 take_interval=0.02))
+    deadline = time.monotonic() + 20
+    while time.monotonic() < deadline and (not recorder.entries or pub.get_subscription_count() < 1):
+        recorder.discover()
+        time.sleep(0.05)
+    sent = 0
 
-        def publish_then_maybe_stop() -> bool:  # 10 messages before each loop iteration, 30 iterations
-            nonlocal sent
-            for _ in range(10):
-                m = wb()
-                m.seq = sent
-                pub.publish(m)
-                sent += 1
-            if sent < 300 and time.monotonic() < deadline:
-                return False
-            time.sleep(0.2)  # the last 10 arrive meanwhile: only the take after the loop writes them
-            return True
+    def publish_then_maybe_stop() -> bool:  # 10 messages before each loop iteration, 30 iterations
+        nonlocal sent
+        for _ in range(10):
+            m = wb()
+            m.seq = sent
+            pub.publish(m)
+            sent += 1
+        if sent < 300 and time.monotonic() < deadline:
+            return False
+        time.sleep(0.2)  # the last 10 arrive meanwhile: only the take after the loop writes them
+        return True
 
-        recorder.run(publish_then_maybe_stop)
-        result = recorder.close()
-    finally:
-        rclpy.try_shutdown(context=context)
+    recorder.run(publish_then_maybe_stop)
+    result = recorder.close()
     assert sent == 300 and result.per_topic["/rec/burst"] == 300
     with BagReader(tmp_path / "bag") as reader:
         assert list(reader.arrays("/rec/burst", ["seq"])["seq"]) == list(range(300))
