@@ -101,7 +101,6 @@ def test_a_change_applied_at_the_same_tick_gives_the_same_run(context) -> None:
 def test_output_rates_change_while_running(context) -> None:
     node = _live_node(context, **{"visualization.period_s": 0.005, "status.divisor": 10})
     try:
-        node.status_pub = _Recorder()
         _run(node, 1, 20)
         assert len(node.visuals._tf_pub.messages) == 4 and len(node.status_pub.messages) >= 2
         node.set_parameters([Parameter("visualization.period_s", value=0.0), Parameter("status.divisor", value=1)])
