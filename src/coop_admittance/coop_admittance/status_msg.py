@@ -3,9 +3,10 @@
 
 It is written as CDR bytes field by field (:class:`coop_estimator.ros.cdr.CdrWriter`) and
 published raw: building the rclpy message (a dozen nested geometry messages, each setter
-type-checked) and converting it to C cost ~700 us per status on the reference machine, ~70 us
-per tick at ``status.divisor: 10``; the bytes cost ~40 us. ``test_status_msg.py`` decodes them
-with ``rclpy.serialization`` and checks every field.
+type-checked) and converting it to C cost ~720 us per status on the reference machine, ~70 us
+per tick at ``status.divisor: 10``; the bytes cost ~84 us (most of it the five quaternions).
+``test_robot_node_unit.py`` decodes a node's statuses with ``rclpy.serialization`` and checks every
+field against its tick; ``test_ros_cdr.py`` checks the writer on seeded random statuses.
 """
 
 from __future__ import annotations
