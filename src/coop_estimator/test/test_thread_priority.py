@@ -66,7 +66,12 @@ later = {}
 def probe():
     later['policy'] = os.sched_getscheduler(0)
 u = threading.Thread(target=probe); u.start(); u.join()
-policies = {int(tid): os.sched_getscheduler(int(tid)) for tid in os.listdir('/proc/self/task')}
+policies = {}
+for tid in os.listdir('/proc/self/task'):
+    try:
+        policies[int(tid)] = os.sched_getscheduler(int(tid))
+    except ProcessLookupError:  # the joined probe thread may still be listed while it exits
+        pass
 print(applied, set(policies.values()) == {os.SCHED_FIFO}, later['policy'] == os.SCHED_FIFO, len(policies) >= 2, text)
 ev.set()
 """
