@@ -83,3 +83,37 @@ def test_own_services_served_without_an_executor(ros_domain):
         assert calls == [1] and loop.messages == 201
     finally:
         rclpy.shutdown(context=ctx)
+
+
+def test_only_the_wake_subscriptions_end_the_wait_and_every_queue_is_taken(ros_domain):
+    """spin_once(wake=[arm]): a message on another subscription (a bank) does not end the wait
+    (the call runs to its timeout and then takes it); one on ``arm`` ends it at once, and the
+    queued bank is taken in the same call, before the loop returns."""
+    import time
+
+    ctx = rclpy.Context()
+    rclpy.init(context=ctx, domain_id=ros_domain.domain_id)
+    try:
+        rx = rclpy.create_node("wake_rx", context=ctx)
+        tx = rclpy.create_node("wake_tx", context=ctx)
+        got: list[tuple[str, int]] = []
+        arm = rx.create_subscription(UInt64, "/wake_arm", lambda m: got.append(("arm", m.data)), QOS)
+        bank = rx.create_subscription(UInt64, "/wake_bank", lambda m: got.append(("bank", m.data)), QOS)
+        loop = WaitLoop(rx.context, [arm, bank])
+        pub_arm = tx.create_publisher(UInt64, "/wake_arm", QOS)
+        pub_bank = tx.create_publisher(UInt64, "/wake_bank", QOS)
+        assert loop.spin_until(lambda: pub_arm.get_subscription_count() > 0
+                               and pub_bank.get_subscription_count() > 0, 10.0)
+        pub_bank.publish(UInt64(data=1))
+        time.sleep(0.2)  # the bank is delivered to the reader's queue
+        t0 = time.monotonic()
+        assert loop.spin_once(0.3, wake=[arm]) == 1  # the bank alone: waited the whole timeout
+        assert time.monotonic() - t0 >= 0.29 and got == [("bank", 1)]
+        pub_bank.publish(UInt64(data=2))
+        pub_arm.publish(UInt64(data=3))
+        time.sleep(0.2)
+        t0 = time.monotonic()
+        assert loop.spin_once(5.0, wake=[arm]) == 2  # the arm ends the wait; the bank comes along
+        assert time.monotonic() - t0 < 1.0 and sorted(got[1:]) == [("arm", 3), ("bank", 2)]
+    finally:
+        rclpy.shutdown(context=ctx)
