@@ -72,7 +72,7 @@ from coop_estimator.ros.message_filters import load_message_filters
 from coop_estimator.ros.node_cli import StopRequest, run_node
 from coop_estimator.ros.params import declare_and_read, help_text
 from coop_estimator.ros.qos import BANK_QOS, LATCHED_QOS, STREAM_QOS
-from coop_estimator.ros.thread_priority import apply_thread_priority
+from coop_estimator.ros.thread_priority import apply_and_log
 
 SUMMARY = ("One robot of a cooperative team: momentum observer / wrist F/T, consensus bank over the "
            "in-neighbours, a control law (seed 001's admittance by default); joint commands to its arm.")
@@ -335,9 +335,7 @@ def _serve(stop: StopRequest) -> int:
     try:
         gc.collect()
         gc.freeze()  # the start-up objects leave the collector's generations: shorter pauses at 1 kHz
-        applied, text = apply_thread_priority(node.options.thread_priority)
-        if node.options.thread_priority:
-            (node.get_logger().info if applied else node.get_logger().warning)(text)
+        apply_and_log(node.options.thread_priority, node.get_logger())
         node.spin(stop)
         return 0
     finally:

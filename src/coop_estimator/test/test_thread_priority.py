@@ -82,3 +82,13 @@ ev.set()
         assert (every, inherited, several) == ("True", "True", "True") and "SCHED_FIFO priority 7" in " ".join(text)
     else:
         assert "not applied" in " ".join(text)
+
+
+def test_apply_and_log_says_nothing_for_zero_and_keeps_the_range_check() -> None:
+    from coop_estimator.ros.thread_priority import apply_and_log
+
+    said: list[str] = []
+    logger = type("Log", (), {"info": staticmethod(said.append), "warning": staticmethod(said.append)})()
+    assert apply_and_log(0, logger) is False and said == []
+    with pytest.raises(ConfigurationError):
+        apply_and_log(100, logger)

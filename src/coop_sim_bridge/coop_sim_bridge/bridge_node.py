@@ -55,7 +55,7 @@ from coop_estimator.ros.live_params import LiveParameters
 from coop_estimator.ros.node_cli import StopRequest, run_node
 from coop_estimator.ros.qos import CLOCK_QOS, GROUND_TRUTH_QOS, LATCHED_QOS, STREAM_QOS
 from coop_estimator.ros.params import declare_and_read, help_text
-from coop_estimator.ros.thread_priority import apply_thread_priority
+from coop_estimator.ros.thread_priority import apply_and_log
 from coop_estimator.ros.wait_loop import WaitLoop
 from coop_sim_bridge import messages as M
 from coop_sim_bridge import wire
@@ -292,9 +292,7 @@ class BridgeNode(Node):
         # generations, so that a full collection during the loop only scans the per-step garbage.
         gc.collect()
         gc.freeze()
-        applied, text = apply_thread_priority(self.p["thread_priority"])
-        if self.p["thread_priority"]:
-            (self.get_logger().info if applied else self.get_logger().warning)(text)
+        apply_and_log(self.p["thread_priority"], self.get_logger())
         self._t_start = time.monotonic()
         if self.p["mode"] == "lockstep":
             self._run_lockstep()

@@ -31,14 +31,6 @@ _U64 = struct.Struct("<Q")
 _F64 = struct.Struct("<d")
 
 
-def _f64_block(t: _Template, n: int) -> int:
-    """Appends n fixed float64 fields (a Pose, a Wrench, ...): aligned to 8; returns their offset."""
-    t._align(8)
-    at = len(t.buf)
-    t.buf += bytes(8 * n)
-    return at
-
-
 def _put(buf: bytearray, at: int, values: np.ndarray, n: int) -> None:
     flat = np.ascontiguousarray(values, dtype="<f8").reshape(-1)
     if flat.shape[0] != n:
@@ -66,18 +58,13 @@ class ArmStateWriter:
         if applied not in self._templates:
             t = _Template()
             frame = topics.base_frame(self.robot_id)
-            stamp = t.header(frame)
+            stamp = t.header_at(frame)
             t.u8(self.robot_id)
-            seq = t.u64()
-            js_stamp = t.header(frame)                 # joint_state.header = header
-            t._align(4)
-            t.buf += _U32.pack(self.n)                 # joint_state.name
-            for name in self.names:
-                t._align(4)
-                raw = name.encode("utf-8") + b"\0"
-                t.buf += _U32.pack(len(raw)) + raw
-            pos, vel, eff = t.f64s(self.n), t.f64s(self.n), t.f64s(self.n)
-            app = t.f64s(applied)
+            seq = t.u64_at()
+            js_stamp = t.header_at(frame)              # joint_state.header = header
+            t.string_seq(self.names)                   # joint_state.name
+            pos, vel, eff = t.f64s_at(self.n), t.f64s_at(self.n), t.f64s_at(self.n)
+            app = t.f64s_at(applied)
             t._align(4)
             wrist = len(t.buf)
             t.buf += bytes(4)
@@ -112,15 +99,15 @@ class GroundTruthWriter:
     def __init__(self, n_arms: int) -> None:
         self.n = int(n_arms)
         t = _Template()
-        self._stamp = t.header(topics.WORLD_FRAME)
-        self._motion = _f64_block(t, 13)             # object_pose (position, orientation x y z w), object_twist
-        self._grasp = t.f64s(6 * self.n)             # grasp_wrenches
-        self._ee = t.f64s(3 * self.n)                # ee_positions
-        self._env = _f64_block(t, 6)                 # environment_wrench
+        self._stamp = t.header_at(topics.WORLD_FRAME)
+        self._motion = t.f64_at(13)                  # object_pose (position, orientation x y z w), object_twist
+        self._grasp = t.f64s_at(6 * self.n)          # grasp_wrenches
+        self._ee = t.f64s_at(3 * self.n)             # ee_positions
+        self._env = t.f64_at(6)                      # environment_wrench
         self._contact = len(t.buf)                   # in_contact (bool)
         t.u8(0)
-        self._first = _f64_block(t, 1)               # first_contact_time
-        self._dist = _f64_block(t, 6)                # disturbance_wrench
+        self._first = t.f64_at(1)                    # first_contact_time
+        self._dist = t.f64_at(6)                     # disturbance_wrench
         self._buf = t.buf
         self._motion_values = np.zeros(13)
 

@@ -40,7 +40,7 @@ from coop_admittance.clik import Clik, ClikConfig
 from coop_admittance.closed_chain import ClosedChain
 from coop_admittance.euler import rotation
 from coop_admittance.frames import BaseFrame
-from coop_admittance.laws.base import LawContext, LawInput, LawOutput
+from coop_admittance.laws.base import LawContext, LawInput, LawOutput, as_floats
 from coop_admittance.records import ZEROS6, ArmSample, CommandKind
 from coop_admittance.startup import StartupBlend
 from coop_estimator.errors import ConfigurationError
@@ -288,7 +288,7 @@ class AdmittanceLaw:
             self._applied = self.clik.last_command
             return
         if applied is not None and len(applied) == n and self._velocity_arm:
-            v = _floats(applied)
+            v = as_floats(applied)
             prev = self._applied_prev
             if prev is not None and prev[0] == sample.seq - 1:
                 dt_hw = self.context.dt
@@ -310,11 +310,6 @@ class AdmittanceLaw:
             self.clik.reset(self.clik.last_command)
         self._applied = self.clik.last_command
 
-
-
-def _floats(values: object) -> list[float]:
-    """A sample's vector as Python floats (an ndarray's ``tolist``; any other sequence element-wise)."""
-    return values.tolist() if isinstance(values, np.ndarray) else [float(x) for x in values]  # type: ignore[union-attr]
 
 
 def _same(a: object, b: object) -> bool:

@@ -46,6 +46,12 @@ from coop_estimator.robot_model import RobotModel, RobotTerms
 from coop_estimator.validation import as_positive, as_transform
 
 
+def as_floats(values: object) -> list[float]:
+    """A sample's vector as Python floats (an ndarray's ``tolist``, any other sequence element-wise):
+    what the laws' per-tick float paths (``Clik.restart``) take."""
+    return values.tolist() if isinstance(values, np.ndarray) else [float(x) for x in values]  # type: ignore[union-attr]
+
+
 @dataclass(frozen=True)
 class CooperativeTask:
     """What every robot of the team knows a priori about the carried object (seed 001 section VI).

@@ -43,7 +43,7 @@ from coop_admittance.clik import Clik, ClikConfig
 from coop_admittance.closed_chain import ClosedChain
 from coop_admittance.euler import T, generalized_to_twist, generalized_to_twist_acc, rotation
 from coop_admittance.frames import BaseFrame
-from coop_admittance.laws.base import LawContext, LawInput, LawOutput
+from coop_admittance.laws.base import LawContext, LawInput, LawOutput, as_floats
 from coop_admittance.records import ZEROS6, ArmSample, CommandKind
 from coop_estimator.errors import ConfigurationError
 from coop_estimator.load_distribution import LoadDistribution, desired_object_wrench
@@ -268,7 +268,7 @@ class VariableAdmittanceLaw:
         on a set-point arm the previous velocity is unknown, so only gaps and lost commands count)."""
         applied = sample.applied
         if applied is not None and len(applied) == self.context.model.n and self._velocity_arm:
-            v = applied.tolist() if isinstance(applied, np.ndarray) else [float(x) for x in applied]
+            v = as_floats(applied)
             if v != self.clik.last_command_floats:
                 self._counters["lost_commands"] += 1
             self.clik.restart(v)

@@ -202,50 +202,6 @@ def wrench_bank_view(data: bytes) -> WrenchBankView:
                           team, wrenches, ages, health, shared)
 
 
-class _Template:
-    """A serialized message whose variable parts sit at fixed offsets (fixed frame id and sizes)."""
-
-    def __init__(self) -> None:
-        self.buf = bytearray(CDR_LE)
-
-    def _align(self, n: int) -> None:
-        self.buf += bytes((-(len(self.buf) - 4)) % n)
-
-    def header(self, frame_id: str) -> int:
-        """Appends a Header; returns the offset of its stamp."""
-        self._align(4)
-        at = len(self.buf)
-        self.buf += bytes(8)
-        raw = frame_id.encode("utf-8") + b"\0"
-        self.buf += _U32.pack(len(raw)) + raw
-        return at
-
-    def u8(self, value: int) -> None:
-        self.buf.append(int(value))
-
-    def u64(self) -> int:
-        self._align(8)
-        at = len(self.buf)
-        self.buf += bytes(8)
-        return at
-
-    def f64s(self, n: int) -> int:
-        self._align(4)
-        self.buf += _U32.pack(n)
-        if n:
-            self._align(8)
-        at = len(self.buf)
-        self.buf += bytes(8 * n)
-        return at
-
-    def u8s(self, n: int) -> int:
-        self._align(4)
-        self.buf += _U32.pack(n)
-        at = len(self.buf)
-        self.buf += bytes(n)
-        return at
-
-
 class CdrWriter:
     """A serialized message written field by field in declaration order (variable strings and
     sequences: the messages that do not fit a fixed :class:`_Template`, e.g. ``ControllerStatus``).
@@ -319,6 +275,42 @@ class CdrWriter:
         return bytes(self.buf)
 
 
+class _Template(CdrWriter):
+    """A serialized message whose variable parts sit at fixed offsets (fixed frame id and sizes):
+    the :class:`CdrWriter` fields, plus placeholders (zeros) that return where they start."""
+
+    def header_at(self, frame_id: str) -> int:
+        """Appends a Header with a zero stamp; returns the offset of its stamp."""
+        self._align(4)
+        at = len(self.buf)
+        self.header(0, frame_id)
+        return at
+
+    def u64_at(self) -> int:
+        """Appends a zero uint64; returns its offset."""
+        self._align(8)
+        at = len(self.buf)
+        self.u64(0)
+        return at
+
+    def f64_at(self, n: int) -> int:
+        """Appends n fixed float64 fields (a Pose, a Wrench, ...) as zeros; returns their offset."""
+        self._align(8)
+        at = len(self.buf)
+        self.f64(*([0.0] * n))
+        return at
+
+    def f64s_at(self, n: int) -> int:
+        """Appends a float64[] of n zeros; returns the offset of its first element."""
+        self.f64_seq([0.0] * n)
+        return len(self.buf) - 8 * n
+
+    def u8s_at(self, n: int) -> int:
+        """Appends a uint8[] of n zeros; returns the offset of its first element."""
+        self.u8_seq([0] * n)
+        return len(self.buf) - n
+
+
 class _Writer:
     """Shared ``pack``: stamp, seq and the float64 payload written into the template's buffer."""
 
@@ -344,11 +336,11 @@ class JointCommandWriter(_Writer):
 
     def __init__(self, frame_id: str, robot_id: int, mode: int, joints: int) -> None:
         t = _Template()
-        self._stamp_at = t.header(frame_id)
+        self._stamp_at = t.header_at(frame_id)
         t.u8(robot_id)
-        self._seq_at = t.u64()
+        self._seq_at = t.u64_at()
         t.u8(mode)
-        self._values_at = t.f64s(joints)
+        self._values_at = t.f64s_at(joints)
         self._n = joints
         self._buf = t.buf
 
@@ -363,14 +355,14 @@ class WrenchBankWriter(_Writer):
 
     def __init__(self, frame_id: str, sender_id: int, team_size: int, shared: int = 0) -> None:
         t = _Template()
-        self._stamp_at = t.header(frame_id)
+        self._stamp_at = t.header_at(frame_id)
         t.u8(sender_id)
-        self._seq_at = t.u64()
+        self._seq_at = t.u64_at()
         t.u8(team_size)
-        self._values_at = t.f64s(6 * team_size)
-        self._ages_at = t.f64s(team_size)
-        self._health_at = t.u8s(team_size)
-        self._shared_at = t.f64s(shared)
+        self._values_at = t.f64s_at(6 * team_size)
+        self._ages_at = t.f64s_at(team_size)
+        self._health_at = t.u8s_at(team_size)
+        self._shared_at = t.f64s_at(shared)
         self._shared = shared
         self._n = 6 * team_size
         self._team = team_size

@@ -73,3 +73,12 @@ def apply_thread_priority(priority: int, threads: str = "process") -> tuple[bool
         return False, f"thread_priority {p} not applied ({exc}); running on the normal scheduler"
     what = "control thread" if threads == "calling" else f"{len(tids)} threads (control and middleware)"
     return True, f"{what} on SCHED_FIFO priority {p}"
+
+
+def apply_and_log(priority: int, logger: object) -> bool:
+    """:func:`apply_thread_priority` for a node: the outcome goes to its rclpy ``logger`` (info,
+    or a warning when refused; nothing for 0). Returns whether the priority was applied."""
+    applied, text = apply_thread_priority(priority)
+    if priority:
+        (logger.info if applied else logger.warning)(text)  # type: ignore[attr-defined]
+    return applied
