@@ -12,7 +12,11 @@ domain, every node started the way ``ros2 run`` starts it (:mod:`loop_run`):
 4. realtime at factor 1.0 for ``--pinned-s`` with robot 0 pinned to one core and the other
    processes (robots 1, 2, bridge) to the other (``os.sched_setaffinity`` from each process's
    start: a lab gives each robot its own computer): robot 0's commands on time;
-5. the bridge's lockstep step with 3 arms in-process over the ``mj_step`` inside it (CPU time).
+5. the bridge's lockstep step with 3 arms in-process over the ``mj_step`` inside it (CPU time);
+6. the lockstep run again with :mod:`echo_node` in place of every robot node (the robot node's
+   messages, entities and receive loop, no controller): the middleware floor of a robot node's
+   control cycle on this machine, and the lockstep speed of the team with a controller that costs
+   nothing.
 
 A command is on time when the node answered the sample and the next sample had not arrived when
 it sent the command (its own late detection; the bridge publishes the next sample at the
@@ -33,6 +37,9 @@ Writes <out>/loop.json; the issue-14 keys each as {value, target, reached} plus 
     realtime_highest_factor_20s           highest factor that holds for --realtime-s (target 1.0; 0: none)
     cpu_budget                            realtime 1.0: CPU per cycle of every process, their total and the
                                           capacity (cores x 1 ms): the proof when 2 cores cannot carry it
+    node_floor_cpu_us_per_cycle           run 6: the worst echo node's CPU per control cycle (all threads), a
+                                          lower bound of node_cpu_us_per_cycle; beside it the robot node's
+                                          CPU above that floor and the team's lockstep factor with echo nodes
 
 and the issue-5 figures (lockstep_realtime_factor, realtime_effective_rate_hz, stage_us, ...).
 
@@ -94,6 +101,25 @@ def _print_run(r: dict[str, Any], seconds: float) -> None:
             print(f"  {name} exited {code}; logs in {r['log_dir']}", file=sys.stderr)
 
 
+def _floor(floor: dict[str, Any] | None, robots: dict[str, Any] | None) -> dict[str, Any]:
+    """The echo nodes' CPU per lockstep cycle (run 6) beside the robot nodes' (run 1)."""
+    note = ("lockstep run with benchmarks/echo_node.py in place of every robot node (same entities, QoS, "
+            "serialized messages and receive loop; no controller): CPU per control cycle of its process, all "
+            "threads; a lower bound of node_cpu_us_per_cycle on this machine")
+    if floor is None:
+        return {"value": None, "note": note}
+    cpu = floor.get("cpu_us_per_cycle_running") or {}
+    per = {n: {"cpu_us_per_cycle": cpu[n], "python_thread_us_per_cycle": cpu.get(n + "/main")}
+           for n in sorted(cpu) if n.startswith("robot_") and "/" not in n}
+    worst = max((p["cpu_us_per_cycle"] for p in per.values()), default=None)
+    robot = None if robots is None else robots.get("worst_cpu_us_per_cycle")
+    return {"value": worst, "per_robot": per, "bridge_cpu_us_per_cycle": cpu.get("bridge"),
+            "lockstep_realtime_factor": floor["bridge"]["realtime_factor"],
+            "robot_node_cpu_us_per_cycle": robot,
+            "robot_node_above_floor_us": None if robot is None or worst is None else robot - worst,
+            "target_of_node_cpu_us_per_cycle": ISSUE14["node_cpu_us_per_cycle"][0], "note": note}
+
+
 def bridge_ratio(steps: int) -> dict[str, Any]:
     """:func:`bench_bridge.step_over_mj_step` (the same figure as bridge.json's)."""
     import bench_bridge
@@ -126,7 +152,7 @@ def main() -> int:
                     help="factors below 1.0 tried in increasing order when 1.0 does not hold")
     ap.add_argument("--bridge-steps", type=int, default=2000)
     ap.add_argument("--tick-reps", type=int, default=2000, help="ticks of the controller alone (the ratio's divisor)")
-    ap.add_argument("--only", nargs="*", default=None, choices=("lockstep", "recorder", "realtime", "pinned"),
+    ap.add_argument("--only", nargs="*", default=None, choices=("lockstep", "recorder", "realtime", "pinned", "floor"),
                     help="run only these parts (quick A/B comparisons; the other keys are then null)")
     ap.add_argument("--thread-priority", type=int, default=50,
                     help="thread_priority (SCHED_FIFO) of the robot nodes' and the bridge's control threads in the "
@@ -160,7 +186,7 @@ def main() -> int:
             _print_run(r, time.monotonic() - t0)
             return r
 
-        parts = set(args.only or ("lockstep", "recorder", "realtime", "pinned"))
+        parts = set(args.only or ("lockstep", "recorder", "realtime", "pinned", "floor"))
         lock = go("lockstep", "lockstep", args.lockstep_s, 1.0, profile=args.profile_robot0) if "lockstep" in parts else None
         lock_rec = go("lockstep_recorder", "lockstep", args.lockstep_s, 1.0, recorder=True) if "recorder" in parts else None
         prio = args.thread_priority
@@ -178,6 +204,7 @@ def main() -> int:
                       if len(cpus) >= 2 else None)
         pinned = (go("pinned_realtime_1", "realtime", args.pinned_s, 1.0, affinity=pinned_aff, thread_priority=prio)
                   if pinned_aff and "pinned" in parts else None)
+        floor = go("lockstep_floor", "lockstep", args.lockstep_s, 1.0, echo=True) if "floor" in parts else None
         failed = [(tag, n, c) for tag, r in runs.items() for n, c in r["exit_codes"].items() if c != 0]
         if failed:  # keep the logs of a failed run
             keep = out_dir / "loop_logs"
@@ -190,6 +217,7 @@ def main() -> int:
     cpu_lock = loop_run.node_cpu_over_tick(lock, tick["cpu_us"]) if lock else None
     cpu_rt = loop_run.node_cpu_over_tick(rt1, tick["cpu_us"]) if rt1 else None
     budget = (rt1.get("cpu_us_per_cycle_running") or rt1["cpu_us_per_cycle"]) if rt1 else None
+    floor_cpu = _floor(floor, cpu_lock)
 
     def get(r: dict[str, Any] | None, *path: Any) -> Any:
         for p in path:
@@ -224,6 +252,7 @@ def main() -> int:
         "realtime_highest_factor_20s": _key("realtime_highest_factor_20s", highest, sim_s=args.realtime_s,
                                             thread_priority=args.thread_priority,
                                             tried=[r["realtime_factor_requested"] for r in sweep]),
+        "node_floor_cpu_us_per_cycle": floor_cpu,
         "cpu_budget": {"run": "realtime_1", "us_per_cycle": budget,
                        "note": "CPU of every process per 1 ms cycle, all threads (name/main: the Python thread); "
                                "total vs capacity = cores x wall time per cycle"},
@@ -256,6 +285,10 @@ def main() -> int:
         v = k["value"]
         print(f"  {name:40s} {'-' if v is None else f'{v:.4g}':>10s}  target {k['target_is']} {k['target']:g}: "
               f"{'reached' if k['reached'] else 'NOT reached'}")
+    if floor_cpu["value"] is not None:
+        print(f"  node floor (echo nodes, lockstep): {floor_cpu['value']:.0f} us/cycle; robot node "
+              f"{floor_cpu['robot_node_cpu_us_per_cycle'] or float('nan'):.0f} us; team with echo nodes "
+              f"{floor_cpu['lockstep_realtime_factor']:.3f}x real time")
     if budget:
         print("  realtime 1.0 CPU budget [us/cycle]: " + ", ".join(
             f"{n} {v:.0f}" for n, v in budget.items() if "/" not in n and n != "cores_busy"))

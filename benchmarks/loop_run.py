@@ -37,7 +37,8 @@ def _pin(cpus: set[int] | None):
 
 def run(scenario: Any, case: str, mode: str, sim_s: float, factor: float, tmp: Path, env: dict[str, str],
         timeout_s: float, recorder: bool = False, affinity: dict[str, set[int]] | None = None,
-        tag: str | None = None, profile: str | None = None, thread_priority: int = 0) -> dict[str, Any]:
+        tag: str | None = None, profile: str | None = None, thread_priority: int = 0,
+        echo: bool = False) -> dict[str, Any]:
     """One run of the bridge and every robot node (and the recorder if ``recorder``).
 
     Args:
@@ -48,6 +49,8 @@ def run(scenario: Any, case: str, mode: str, sim_s: float, factor: float, tmp: P
             which costs it time: for finding where the time goes, not for the figures).
         thread_priority: the robot nodes' and the bridge's ``thread_priority`` (SCHED_FIFO of their
             control threads; 0: the normal scheduler).
+        echo: start :mod:`echo_node` (the robot node's messages, no controller) in place of every
+            robot node, with the same parameter file: the middleware floor.
     """
     from coop_bringup.ros2_run import command
     from coop_bringup.scenario import ros_params_file
@@ -80,8 +83,9 @@ def run(scenario: Any, case: str, mode: str, sim_s: float, factor: float, tmp: P
             params["thread_priority"] = thread_priority
             pf = d / f"robot_{k}.yaml"
             pf.write_text(ros_params_file(f"/robot_{k}/controller", params))
-            argv = command("coop_admittance", "robot_node",
-                           ["--ros-args", "-r", f"__ns:=/robot_{k}", "--params-file", str(pf)])
+            ros_args = ["--ros-args", "-r", f"__ns:=/robot_{k}", "--params-file", str(pf)]
+            argv = ([sys.executable, str(Path(__file__).with_name("echo_node.py"))] + ros_args if echo
+                    else command("coop_admittance", "robot_node", ros_args))
             if profile and k == 0:
                 argv = [sys.executable, "-m", "cProfile", "-o", str(profile)] + argv
             start(f"robot_{k}", argv)

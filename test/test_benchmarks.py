@@ -41,9 +41,10 @@ def test_in_process_benchmarks_run_and_write_their_keys(tmp_path):
 
 @pytest.mark.integration
 def test_the_loop_benchmark_runs_its_lockstep_part(tmp_path):
-    """bench_loop with real node processes, lockstep only (0.3 s): the issue-14 keys are all there,
-    each with its target; those of the parts not run are null values, not reached."""
-    loop = _bench("loop", tmp_path, "--only", "lockstep", "--lockstep-s", "0.3", "--tick-reps", "20",
+    """bench_loop with real node processes, lockstep and the floor only (0.3 s each): the issue-14
+    keys are all there, each with its target; those of the parts not run are null values, not
+    reached. The floor's echo nodes answer every sample of the bridge (its arms stay OK)."""
+    loop = _bench("loop", tmp_path, "--only", "lockstep", "floor", "--lockstep-s", "0.3", "--tick-reps", "20",
                   "--bridge-steps", "50")
     for key in ISSUE_14_KEYS:
         entry = loop[key]
@@ -51,3 +52,8 @@ def test_the_loop_benchmark_runs_its_lockstep_part(tmp_path):
         assert isinstance(entry["reached"], bool)
     assert loop["node_cpu_over_tick"]["value"] > 0 and loop["bridge_step_over_mj_step"]["value"] > 0
     assert loop["realtime_on_time_fraction"]["value"] is None and not loop["realtime_on_time_fraction"]["reached"]
+    floor, run = loop["node_floor_cpu_us_per_cycle"], loop["runs"]["lockstep_floor"]
+    assert floor["value"] > 0 and set(floor["per_robot"]) == {"robot_0", "robot_1", "robot_2"}
+    assert floor["robot_node_above_floor_us"] == pytest.approx(floor["robot_node_cpu_us_per_cycle"] - floor["value"])
+    assert run["arm_codes"] == ["OK"] * 3 and run["missed_commands"] == [0] * 3
+    assert run["commands_sent"] == [run["bridge"]["steps"]] * 3
