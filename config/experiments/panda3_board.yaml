@@ -68,6 +68,11 @@
 # Unchanged: the paper's gains, the dead-zones (external [1 N, 0.2 N m], internal [0.5 N, 0.05 N m];
 # a wider internal dead-zone, 1.5 N, did not lower the impact error and doubled the residual
 # internal force), the observer gain (25 1/s did not help either), the calibration errors.
+# The internal damping D_i is the paper's 80 N s/m (25 N m s/rad) here, set below; the robot node's
+# default is 3x that (coop_admittance.admittance.DEFAULT_D_I): on heavier objects (generated cells
+# of 2.6 kg and more) the paper's value lets the internal filter oscillate against the grasp
+# (docs/generalization.md, "Heavier objects"). A scenario that extends this file with a heavier
+# object should set internal.D to the node's default.
 experiment: {name: panda3_board, description: 'seed 001: 3 Pandas, board, arc + rotation, cylinder contact', duration_s: 20.0,
   mode: lockstep, case: full}
 scene:

@@ -81,6 +81,19 @@ SEED001_M_I = (15.0, 15.0, 15.0, 5.0, 5.0, 5.0)
 SEED001_K_I = (45.0, 45.0, 50.0, 15.0, 15.0, 15.0)
 SEED001_D_I = (80.0, 80.0, 80.0, 25.0, 25.0, 25.0)
 
+#: The robot node's default D_i (``internal.D``): 3x seed 001's, for grasps stiffer than seed 001's
+#: cell. Eq 20 on a grasp of stiffness k_s [N/m] whose wrench reaches the filter through the
+#: momentum observer's first-order lag tau_O = 1/K_O [s] closes the loop
+#: (M s^2 + D s + K)(1 + tau_O s) + k_s = 0, stable (Routh-Hurwitz) while
+#: (M + D tau_O)(D + K tau_O) > M tau_O (K + k_s), i.e. D >~ tau_O k_s: with M = 15, K = 45 and
+#: tau_O = 20 ms, D = 80 N s/m holds to k_s ~ 4.4 kN/m and D = 240 to ~16 kN/m. In the simulated
+#: cells k_s grows with the carried mass (MuJoCo's weld is a spring of fixed time constant, so its
+#: N/m scale with the inertia it holds): with seed 001's D_i the internal filter oscillates at
+#: 4-5 Hz on generated cells with objects of 2.6 kg and more, its squeeze growing until an arm
+#: stops on REFLEX (docs/generalization.md, "Heavier objects"). The rotational entries keep seed
+#: 001's ratio. Seed 001's own experiment (config/experiments/panda3_board.yaml) sets the paper's.
+DEFAULT_D_I = tuple(3.0 * d for d in SEED001_D_I)
+
 
 def _zeros6() -> np.ndarray:
     return np.zeros(6)

@@ -21,7 +21,7 @@ from typing import Iterator
 import numpy as np
 
 from coop_admittance.adaptive_damping import AdaptiveDampingConfig
-from coop_admittance.admittance import (SEED001_A, SEED001_D_I, SEED001_D_O, SEED001_K_I, SEED001_K_O,
+from coop_admittance.admittance import (DEFAULT_D_I, SEED001_A, SEED001_D_O, SEED001_K_I, SEED001_K_O,
                                         SEED001_M_I, ExternalAdmittanceConfig, InternalAdmittanceConfig)
 from coop_admittance.clik import ClikConfig
 from coop_admittance.command_interface import HARDWARE
@@ -137,7 +137,8 @@ SPECS: tuple[ParamSpec, ...] = (
     ParamSpec("internal.enabled", "bool", True, "Internal admittance filter (eq 20) on; off passes x_di through."),
     _six("internal.M", SEED001_M_I, "Virtual inertia M_i of eq 20 (diagonal) [kg, kg m^2]."),
     _six("internal.K", SEED001_K_I, "Stiffness K_i of eq 20 (diagonal) [N/m, N m/rad]."),
-    _six("internal.D", SEED001_D_I, "Damping D_i of eq 20 (diagonal) [N s/m, N m s/rad]."),
+    _six("internal.D", DEFAULT_D_I, "Damping D_i of eq 20 (diagonal) [N s/m, N m s/rad]; default 3x seed 001's "
+         "(80 -> 240, 25 -> 75), stable on grasps up to ~16 kN/m stiff (admittance.DEFAULT_D_I)."),
     _six("internal.deadzone", [0.5, 0.5, 0.5, 0.05, 0.05, 0.05],
          "Dead-zone half-widths on the own internal wrench [N, N m]."),
     ParamSpec("internal.split_lever_m", "double", 1.0, "External/internal split of eq 17: 1 = Moore-Penrose (seed 001); "
