@@ -72,7 +72,12 @@
 # default is 3x that (coop_admittance.admittance.DEFAULT_D_I): on heavier objects (generated cells
 # of 2.6 kg and more) the paper's value lets the internal filter oscillate against the grasp
 # (docs/generalization.md, "Heavier objects"). A scenario that extends this file with a heavier
-# object should set internal.D to the node's default.
+# object should set internal.D to the node's default: this cell with a 3 kg board and the paper's
+# D_i stops two arms on REFLEX at 4 s (internal forces ~280 N); with the default every arm runs
+# (internal wrench within 0.7 N). On this cell as it is, the default changes the full case's
+# numbers in the third digit (in-process twin, 20 s: estimation 0.0387 -> 0.0388, measurement
+# 0.369 -> 0.354, internal RMS 0.718 -> 0.720 N, contact peak 2.98 -> 2.96 N, start-up 0.52 ->
+# 0.14 s); it is kept at the paper's value so that this file stays seed 001's reproduction.
 experiment: {name: panda3_board, description: 'seed 001: 3 Pandas, board, arc + rotation, cylinder contact', duration_s: 20.0,
   mode: lockstep, case: full}
 scene:
