@@ -13,7 +13,6 @@ with every arm OK.
 from __future__ import annotations
 
 import numpy as np
-import pytest
 import yaml
 
 from coop_admittance.admittance import DEFAULT_D_I, SEED001_D_I
@@ -41,7 +40,6 @@ def _internal_run(tmp_path, controller: dict) -> tuple[np.ndarray, tuple[str, ..
     return run.h_int_est[:, window, :3].std(axis=1).max(axis=1), run.codes  # (N,) [N]: the swing per robot
 
 
-@pytest.mark.integration
 def test_the_default_damping_holds_where_seed_001s_oscillates(tmp_path) -> None:
     assert DEFAULT_D_I == tuple(3.0 * d for d in SEED001_D_I)
     paper, paper_codes = _internal_run(tmp_path, {"internal.D": list(SEED001_D_I)})
