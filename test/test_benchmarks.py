@@ -41,10 +41,13 @@ def test_in_process_benchmarks_run_and_write_their_keys(tmp_path):
 
 @pytest.mark.integration
 def test_the_loop_benchmark_runs_its_lockstep_part(tmp_path):
-    """bench_loop with real node processes, lockstep and the floor only (0.3 s each): the issue-14
-    keys are all there, each with its target; those of the parts not run are null values, not
-    reached. The floor's echo nodes answer every sample of the bridge (its arms stay OK)."""
-    loop = _bench("loop", tmp_path, "--only", "lockstep", "floor", "--lockstep-s", "0.3", "--tick-reps", "20",
+    """bench_loop with real node processes, lockstep and the floor only (1.5 s each: the CPU figures
+    come from /proc samples 50 ms apart in 10 ms clock ticks, inside the bridge's stepping window
+    less 0.3 s, and a 0.3 s run of echo nodes at ~1x real time left a window too short for one
+    tick: CI measured 0 there): the issue-14 keys are all there, each with its target; those of
+    the parts not run are null values, not reached. The floor's echo nodes answer every sample of
+    the bridge (its arms stay OK)."""
+    loop = _bench("loop", tmp_path, "--only", "lockstep", "floor", "--lockstep-s", "1.5", "--tick-reps", "20",
                   "--bridge-steps", "50")
     for key in ISSUE_14_KEYS:
         entry = loop[key]
